@@ -1,6 +1,8 @@
 # lammps-cohesive: one-line entry points (see README.md)
 #   make run    build + install into .venv, run the default shear deck, print its summary
 #   make test   build + install into .venv, run the whole test suite
+#   make campaign   the reduced campaign of inputs/campaigns/reduced.toml
+#               (about an hour on 2 cores), its table and figures in results/
 #   make test-compiled-in   the physics and MPI tests against LAMMPS built
 #               from source with Open MPI and the styles compiled in
 
@@ -8,10 +10,13 @@ VENV    ?= .venv
 PYTHON  ?= python3
 OUT     ?= runs/shear
 ARGS    ?=
+CAMPAIGN ?= inputs/campaigns/reduced.toml
+RESULTS ?= results
+JOBS    ?= $(shell nproc)
 BIN      = $(VENV)/bin
 SOURCES  = pyproject.toml CMakeLists.txt $(wildcard src/*.cpp src/*.h analysis/cohesive/*.py)
 
-.PHONY: install run test test-compiled-in clean
+.PHONY: install run test test-compiled-in campaign clean
 
 $(VENV)/.installed: $(SOURCES)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -28,6 +33,10 @@ run: install
 
 test: install
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/python -m pytest -q tests
+
+campaign: install
+	$(BIN)/cohesive sweep $(CAMPAIGN) --results $(RESULTS) --jobs $(JOBS)
+	$(BIN)/cohesive figures $(CAMPAIGN) --results $(RESULTS)
 
 # cluster route: LAMMPS built from source with Open MPI and the styles
 # compiled in (tools/test_compiled_in.sh; fetches Debian's lammps sources as root)

@@ -33,8 +33,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_summary)
 
     # the analysis families: each module adds its own subcommands
-    from . import analyze, chute, microstructure, network, pictures, rheology
-    for module in (analyze, rheology, microstructure, network, pictures, chute):
+    from . import analyze, chute, microstructure, network, pictures, rheology, sweep
+    for module in (analyze, rheology, microstructure, network, pictures, chute, sweep):
         module.register_cli(sub)
     return parser
 
