@@ -168,6 +168,8 @@ SHEAR_CASES = [
     ("strain", "0"),
     ("integrator", "foo"),
     ("route", "foo"),
+    ("checkpoint", "-1"),
+    ("resume", "maybe"),
 ]
 
 
@@ -177,6 +179,7 @@ WALLS_DECK_CASES = [
     ("eta", "-1"),
     ("I", "0"),
     ("integrator", "foo"),
+    ("checkpoint", "-2"),
 ]
 
 # ------------------------------------------- chute deck (inputs/chute.in)

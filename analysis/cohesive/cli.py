@@ -33,8 +33,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_summary)
 
     # the analysis families: each module adds its own subcommands
-    from . import analyze, chute, microstructure, network, pictures, rheology, sweep
-    for module in (analyze, rheology, microstructure, network, pictures, chute, sweep):
+    from . import (analyze, chute, microstructure, network, pictures, reproduce, rheology,
+                   sweep)
+    for module in (analyze, rheology, microstructure, network, pictures, chute, sweep,
+                   reproduce):
         module.register_cli(sub)
     return parser
 

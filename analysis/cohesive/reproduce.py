@@ -1,0 +1,473 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""``cohesive figures CAMPAIGN``: the paper's figures and the side-by-side
+comparison with it, from a campaign's results table (``cohesive sweep``).
+
+Rows are told apart by their deck and friction: plane shear (deck shear,
+mu = 0.4: every sweep of that kind, e.g. the grid and the small-eta points),
+frictionless plane shear (mu = 0), walls, chute.  Writes into
+``<results>/<campaign>/figures/``: the PNG figures, ``reproduction.json``
+(every comparison: the paper's value, ours with its error, the criterion
+and the verdict) and ``reproduction.md`` (the same as a Markdown table)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from . import rheology
+from .sweep import CampaignError, load_campaign
+
+MU_DEFAULT = 0.4
+
+
+def _f(row: dict, key: str) -> float:
+    v = row.get(key)
+    return float(v) if v is not None and v != "" else float("nan")
+
+
+def split_rows(rows: list[dict]) -> dict[str, list[dict]]:
+    """Rows by kind: shear (mu = 0.4), frictionless (mu = 0), other (other mu), walls, chute."""
+    groups: dict[str, list[dict]] = {"shear": [], "frictionless": [], "walls": [], "chute": []}
+    for r in rows:
+        kind = r["deck"]
+        if kind == "shear":
+            mu = float(r.get("mu", MU_DEFAULT))
+            kind = "shear" if mu == MU_DEFAULT else "frictionless" if mu == 0 else "other"
+        groups.setdefault(kind, []).append(r)
+    return groups
+
+
+def _grid(rows: list[dict]) -> tuple[list[float], list[float]]:
+    return (sorted({_f(r, "eta") for r in rows}), sorted({_f(r, "I") for r in rows}))
+
+
+def _at(rows: list[dict], eta: float, I: float | None = None) -> list[dict]:
+    return [r for r in rows if _f(r, "eta") == eta and (I is None or _f(r, "I") == I)]
+
+
+def _check(quantity: str, paper: str, ours: str, passed: bool | None, criterion: str,
+           figure: str = "", note: str = "") -> dict:
+    verdict = "n/a" if passed is None else ("agrees" if passed else "differs")
+    return {"quantity": quantity, "paper": paper, "ours": ours, "criterion": criterion,
+            "verdict": verdict, "figure": figure, "note": note}
+
+
+def _pm(v: float, e: float, spec: str = ".3f") -> str:
+    if not math.isfinite(v):
+        return "n/a"
+    return f"{v:{spec}} ± {e:{spec}}" if math.isfinite(e) else f"{v:{spec}}"
+
+
+def fit_alpha(fits: dict, eta_min: float = 10.0) -> dict:
+    """mu*_min(eta) = mu*_min(0) + alpha eta (section 5.3) over eta >= eta_min."""
+    pts = [(f["eta"], f["mu_min"], f["mu_min_err"]) for f in fits.values() if f["eta"] >= eta_min]
+    if len(pts) < 2:
+        return {"c0": float("nan"), "c1": float("nan"), "c0_err": float("nan"),
+                "c1_err": float("nan"), "points": len(pts)}
+    arr = np.array(pts)
+    return rheology.fit_linear(arr[:, 0], arr[:, 1], np.maximum(arr[:, 2], 1e-6))
+
+
+def comparisons(groups: dict[str, list[dict]], fits: dict, chute_cmp: dict | None) -> list[dict]:
+    """Every quantity the paper gives in words or numbers, ours beside it."""
+    shear = groups["shear"]
+    out: list[dict] = []
+    etas, Is = _grid(shear)
+    F = {float(k): v for k, v in fits.items()}
+    # --- friction law (section 5.2, 5.3, Fig. 6)
+    if 0.0 in F:
+        f0 = F[0.0]
+        low = _at(shear, 0.0, min(Is)) if Is else []
+        mu_low = _f(low[0], "mu_star") if low else float("nan")
+        out.append(_check(
+            "mu* at eta = 0, small I", "≈ 0.25 (mu*_min(0))",
+            f"mu*_min(0) = {_pm(f0['mu_min'], f0['mu_min_err'])}; mu*(I = {min(Is):g}) = "
+            f"{mu_low:.3f}", abs(f0["mu_min"] - 0.25) <= 0.05, "abs(mu*_min(0) - 0.25) <= 0.05",
+            "fig6_friction_dilatancy.png"))
+    hi = [e for e in F if e >= 30]
+    if 0.0 in F and 10.0 in F and hi:
+        e_hi = max(hi)
+        d_low = F[10.0]["mu_min"] - F[0.0]["mu_min"]
+        d_high = F[e_hi]["mu_min"] - F[10.0]["mu_min"]
+        slope_low, slope_high = d_low / 10.0, d_high / (e_hi - 10.0)
+        out.append(_check(
+            "mu*_min(eta) flat below eta ≈ 10, rising steeply above", "flat, then steep",
+            f"d mu*_min/d eta = {slope_low:.4f} (0-10), {slope_high:.4f} (10-{e_hi:g})",
+            slope_high > 2 * max(slope_low, 0.0), "slope above 10 > 2 x slope below",
+            "fig6_friction_dilatancy.png"))
+        b_ratio = F[10.0]["b"] / F[0.0]["b"]
+        b_hi = F[e_hi]["b"] / F[0.0]["b"]
+        out.append(_check(
+            "b(eta) flat below eta ≈ 10, strongly enhanced above", "flat, then strong rise",
+            f"b(10)/b(0) = {b_ratio:.2f}, b({e_hi:g})/b(0) = {b_hi:.2f} "
+            f"(b(0) = {_pm(F[0.0]['b'], F[0.0]['b_err'], '.2f')})",
+            b_ratio < 2.0 and b_hi > 2 * b_ratio, "b(10)/b(0) < 2 and b(max)/b(0) > 2 b(10)/b(0)",
+            "fig6_friction_dilatancy.png"))
+    alpha = fit_alpha(fits)
+    if alpha["points"] >= 2:
+        out.append(_check(
+            "alpha of mu*_min(eta) = mu*_min(0) + alpha eta", "≈ 0.012",
+            f"{_pm(alpha['c1'], alpha['c1_err'], '.4f')} (fit over eta >= 10, "
+            f"{alpha['points']} etas)", abs(alpha["c1"] - 0.012) <= 0.3 * 0.012,
+            "within 30 % of 0.012", "fig6_friction_dilatancy.png"))
+    # --- dilatancy law (Fig. 6 c, d)
+    if 0.0 in F and 2.0 in F:
+        e_top = max(F)
+        dn02 = F[0.0]["nu_max"] - F[2.0]["nu_max"]
+        dn2t = F[2.0]["nu_max"] - F[e_top]["nu_max"]
+        out.append(_check(
+            "nu_max(eta) falls strongly for eta ≲ 2, then more slowly", "strong drop by eta = 2",
+            f"nu_max: {F[0.0]['nu_max']:.4f} (0), {F[2.0]['nu_max']:.4f} (2), "
+            f"{F[e_top]['nu_max']:.4f} ({e_top:g}); drop per unit eta "
+            f"{dn02 / 2:.4f} (0-2) vs {dn2t / (e_top - 2):.4f} (2-{e_top:g})",
+            dn02 / 2 > 3 * dn2t / (e_top - 2) and dn02 > 0,
+            "drop rate on 0-2 > 3 x the rate beyond", "fig6_friction_dilatancy.png"))
+        a_top = F[e_top]["a"]
+        out.append(_check(
+            "a(eta) falls for eta ≲ 2 and goes to 0 at the strongest cohesion",
+            "a -> 0 at eta = 85",
+            f"a: {_pm(F[0.0]['a'], F[0.0]['a_err'], '.3f')} (0), "
+            f"{_pm(F[2.0]['a'], F[2.0]['a_err'], '.3f')} (2), "
+            f"{_pm(a_top, F[e_top]['a_err'], '.3f')} ({e_top:g})",
+            F[2.0]["a"] < F[0.0]["a"] and abs(a_top) < 0.25 * F[0.0]["a"] + 2 * F[e_top]["a_err"],
+            "a(2) < a(0) and |a(max eta)| < a(0)/4 + 2 sigma", "fig6_friction_dilatancy.png"))
+    # --- coordination (Fig. 11)
+    if Is and etas:
+        z_rows = {(_f(r, "eta"), _f(r, "I")): _f(r, "Z") for r in shear}
+        e5 = [e for e in etas if e <= 5]
+        I0 = 0.1 if 0.1 in Is else Is[len(Is) // 2]
+        zs = [z_rows.get((e, I0), float("nan")) for e in e5]
+        strong = [e for e in etas if e >= 30]
+        z_high_I = [z_rows.get((e, max(Is)), float("nan")) for e in strong]
+        if len(e5) >= 2:
+            out.append(_check(
+                "Z rises with eta for eta ≲ 5", "strong rise",
+                f"Z(I = {I0:g}) = " + ", ".join(f"{z:.2f} (eta {e:g})" for e, z in zip(e5, zs)),
+                bool(np.all(np.diff(zs) > 0)), "increasing over eta <= 5", "fig11_coordination.png"))
+        if strong:
+            zm = float(np.nanmean(z_high_I))
+            out.append(_check(
+                "Z at the largest I for strong cohesion", "≈ 2.5",
+                f"Z(I = {max(Is):g}) = " + ", ".join(f"{z:.2f} (eta {e:g})"
+                                                     for e, z in zip(strong, z_high_I)),
+                abs(zm - 2.5) <= 0.5, "mean within 2.5 ± 0.5", "fig11_coordination.png"))
+    # --- persistence of contacts (Fig. 12 h)
+    eps0 = [(_f(r, "eps_p"), _f(r, "I")) for r in _at(shear, 0.0)]
+    epsc = [(_f(r, "eps_p"), _f(r, "eta"), _f(r, "I")) for r in shear if _f(r, "eta") >= 10]
+    if eps0 and epsc:
+        e0 = max(v for v, _ in eps0 if math.isfinite(v)) if any(math.isfinite(v) for v, _ in eps0) \
+            else float("nan")
+        ec = min(v for v, _, _ in epsc if math.isfinite(v)) if any(math.isfinite(v) for v, _, _ in epsc) \
+            else float("nan")
+        out.append(_check(
+            "eps_p < 1 at eta = 0, > 1 with cohesion", "< 1 (eta = 0), > 1 (cohesive)",
+            f"eta = 0: max {e0:.2f}; eta >= 10: min {ec:.2f}", e0 < 1 and ec > 1,
+            "all eta = 0 points < 1, all eta >= 10 points > 1", "fig12_persistence.png"))
+    # --- normal forces (Fig. 14 b)
+    mid = [r for r in shear if 3 <= _f(r, "eta") <= 10]
+    if mid:
+        s = [(_f(r, "std_N_over_Nc"), _f(r, "eta"), _f(r, "I")) for r in mid]
+        out.append(_check(
+            "std(N/N_c) below 1 for eta between 3 and 10", "< 1 from eta ≈ 3-10",
+            ", ".join(f"{v:.2f} (eta {e:g}, I {i:g})" for v, e, i in s[:6])
+            + (" ..." if len(s) > 6 else ""),
+            all(v < 1 for v, e, _ in s if e >= 10) and any(v < 1 for v, _, _ in s),
+            "< 1 at eta = 10 for every I", "fig14_normal_force_std.png"))
+    # --- anisotropy (Fig. 17 b)
+    share0 = [(_f(r, "mu_star_normal") / _f(r, "mu_star_eq81"), _f(r, "I")) for r in _at(shear, 0.0)]
+    sharec = [(_f(r, "mu_star_normal") / _f(r, "mu_star_eq81"), _f(r, "eta"), _f(r, "I"))
+              for r in shear if _f(r, "eta") >= 10]
+    if share0 and sharec:
+        m0 = float(np.nanmean([v for v, _ in share0]))
+        mc = float(np.nanmean([v for v, _, _ in sharec]))
+        out.append(_check(
+            "normal-force share of mu* (eq. 8.1)", "≈ 90 % (eta = 0) -> ≈ 70 % (eta ≳ 10)",
+            f"{100 * m0:.0f} % (eta = 0, mean over I), {100 * mc:.0f} % (eta >= 10)",
+            abs(m0 - 0.9) <= 0.07 and abs(mc - 0.7) <= 0.1,
+            "90 ± 7 % and 70 ± 10 %", "fig17_normal_share.png"))
+    # --- frictionless grains (Fig. 15)
+    fl = groups.get("frictionless", [])
+    if fl:
+        I_fl = sorted({_f(r, "I") for r in fl})[0]
+        fr = [r for r in shear if _f(r, "I") == I_fl]
+        def nu_of(rows, eta):
+            m = _at(rows, eta, I_fl)
+            return _f(m[0], "nu") if m else float("nan")
+        if _at(fl, 0.0, I_fl) and _at(fl, 2.0, I_fl) and _at(fr, 0.0) and _at(fr, 2.0):
+            d_fr = nu_of(fr, 0.0) - nu_of(fr, 2.0)
+            d_fl = nu_of(fl, 0.0) - nu_of(fl, 2.0)
+            out.append(_check(
+                "dilation by eta = 2: frictional vs frictionless (I = %g)" % I_fl,
+                "frictional grains expand from eta ≲ 2, frictionless ones not",
+                f"nu(0) - nu(2) = {d_fr:.4f} (mu = 0.4), {d_fl:.4f} (mu = 0)",
+                d_fr > 2 * max(d_fl, 0.0) and d_fr > 0, "mu = 0.4 drop > 2 x mu = 0 drop",
+                "fig15_frictionless.png"))
+            s0, s2 = (_f(_at(fr, e)[0], "sliding_fraction") for e in (0.0, 2.0))
+            out.append(_check(
+                "sliding contacts reduced for eta ≲ 2 (mu = 0.4)", "strong reduction",
+                f"sliding fraction {s0:.3f} (eta 0) -> {s2:.3f} (eta 2)", s2 < 0.7 * s0,
+                "fraction at eta = 2 < 0.7 x at eta = 0", "fig15_frictionless.png"))
+    # --- walls (Fig. 4)
+    walls = groups.get("walls", [])
+    if walls:
+        w = walls[0]
+        b = _at(shear, _f(w, "eta"), _f(w, "I"))
+        if b:
+            b = b[0]
+            dmu = _f(w, "mu_star") - _f(b, "mu_star")
+            err = math.hypot(_f(w, "mu_star_err"), _f(b, "mu_star_err"))
+            out.append(_check(
+                "bulk mu* between walls vs bi-periodic (eta = 0, I = 0.1)", "the same",
+                f"walls {_pm(_f(w, 'mu_star'), _f(w, 'mu_star_err'))} (I_local "
+                f"{_f(w, 'I_local'):.3f}), bi-periodic {_pm(_f(b, 'mu_star'), _f(b, 'mu_star_err'))}",
+                abs(dmu) <= max(3 * err, 0.03 * _f(b, "mu_star")), "within 3 sigma or 3 %",
+                "fig4_walls_profiles.png"))
+    # --- chute (Figs. 8-10)
+    for r in groups.get("chute", []):
+        plug, bog = _f(r, "plug_thickness"), _f(r, "Bog")
+        out.append(_check(
+            f"chute plug thickness (Bo_g = {bog:g}, theta = {_f(r, 'theta'):g})",
+            f"≈ Bo_g/10 = {bog / 10:g} d", f"{plug:.1f} d",
+            abs(plug - bog / 10) <= 0.3 * bog / 10, "within 30 % of Bo_g/10", "chute"))
+    if chute_cmp and chute_cmp.get("compared"):
+        rel = chute_cmp["mean_relative_deviation"]
+        out.append(_check(
+            "chute local law vs plane-shear law (Fig. 10)", "agree",
+            f"mean relative deviation {100 * rel:+.0f} %, rms {chute_cmp['rms_deviation']:.3f} "
+            f"over {chute_cmp['compared']} layers", abs(rel) <= 0.2, "|mean deviation| <= 20 %",
+            "fig10_chute_vs_shear.png"))
+    return out
+
+
+# ---------------------------------------------------------------- figures
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def fig6(shear: list[dict], fits: dict, path: Path) -> None:
+    plt = _plt()
+    fig, ax = plt.subplots(2, 2, figsize=(10, 7.5))
+    cmap = plt.get_cmap("viridis")
+    F = sorted(fits.values(), key=lambda f: f["eta"])
+    emax = max(f["eta"] for f in F) or 1.0
+    for f in F:
+        rows = sorted(_at(shear, f["eta"]), key=lambda r: _f(r, "I"))
+        I = np.array([_f(r, "I") for r in rows])
+        c = cmap(f["eta"] / emax)
+        xx = np.linspace(0, I.max() * 1.05, 20)
+        ax[0, 0].errorbar(I, [_f(r, "mu_star") for r in rows],
+                          yerr=[_f(r, "mu_star_err") for r in rows], fmt="o", color=c, ms=4,
+                          label=rf"$\eta$ = {f['eta']:g}")
+        ax[0, 0].plot(xx, f["mu_min"] + f["b"] * xx, color=c, lw=0.8)
+        ax[1, 0].errorbar(I, [_f(r, "nu") for r in rows], yerr=[_f(r, "nu_err") for r in rows],
+                          fmt="o", color=c, ms=4)
+        ax[1, 0].plot(xx, f["nu_max"] - f["a"] * xx, color=c, lw=0.8)
+    e = np.array([f["eta"] for f in F])
+    ax[0, 1].errorbar(e, [f["mu_min"] for f in F], yerr=[f["mu_min_err"] for f in F], fmt="s-",
+                      label=r"$\mu^*_{min}$")
+    al = fit_alpha(fits)
+    if al["points"] >= 2:
+        ee = np.linspace(0, e.max(), 20)
+        ax[0, 1].plot(ee, al["c0"] + al["c1"] * ee, "k:", lw=0.8,
+                      label=rf"$\mu^*_{{min}}(0)+\alpha\eta$, $\alpha$ = {al['c1']:.4f}")
+    ax2 = ax[0, 1].twinx()
+    ax2.errorbar(e, [f["b"] for f in F], yerr=[f["b_err"] for f in F], fmt="o--", color="C1",
+                 mfc="none", label="b")
+    ax2.set_ylabel("b", color="C1")
+    ax[1, 1].errorbar(e, [f["nu_max"] for f in F], yerr=[f["nu_max_err"] for f in F], fmt="s-",
+                      label=r"$\nu_{max}$")
+    ax3 = ax[1, 1].twinx()
+    ax3.errorbar(e, [f["a"] for f in F], yerr=[f["a_err"] for f in F], fmt="o--", color="C1",
+                 mfc="none")
+    ax3.set_ylabel("a", color="C1")
+    ax[0, 0].set(xlabel="I", ylabel=r"$\mu^*$", title="(a) friction law")
+    ax[1, 0].set(xlabel="I", ylabel=r"$\nu$", title="(c) dilatancy law")
+    ax[0, 1].set(xlabel=r"$\eta$", ylabel=r"$\mu^*_{min}$", title=r"(b) $\mu^*_{min}(\eta)$, b($\eta$)")
+    ax[1, 1].set(xlabel=r"$\eta$", ylabel=r"$\nu_{max}$", title=r"(d) $\nu_{max}(\eta)$, a($\eta$)")
+    ax[0, 0].legend(fontsize=7)
+    ax[0, 1].legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def fig_vs_eta(rows: list[dict], key: str, ylabel: str, path: Path, title: str,
+               hline: float | None = None, ratio_to: str | None = None) -> None:
+    """One curve per I of a table column against eta (Figs. 11, 12 h, 14 b, 17 b)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for I in sorted({_f(r, "I") for r in rows}):
+        sel = sorted((r for r in rows if _f(r, "I") == I), key=lambda r: _f(r, "eta"))
+        y = np.array([_f(r, key) for r in sel])
+        if ratio_to:
+            y = y / np.array([_f(r, ratio_to) for r in sel])
+        err = None if ratio_to else np.array([_f(r, key + "_err") for r in sel])
+        ax.errorbar([_f(r, "eta") for r in sel], y, yerr=err, fmt="o-", ms=4, label=f"I = {I:g}")
+    if hline is not None:
+        ax.axhline(hline, color="0.5", lw=0.8, ls=":")
+    ax.set(xlabel=r"$\eta$", ylabel=ylabel, title=title)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def fig7(shear: list[dict], path: Path) -> None:
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    sc = ax.scatter([_f(r, "nu") for r in shear], [_f(r, "mu_star") for r in shear],
+                    c=[_f(r, "eta") for r in shear], cmap="viridis", s=18)
+    fig.colorbar(sc, label=r"$\eta$")
+    ax.set(xlabel=r"$\nu$", ylabel=r"$\mu^*$", title=r"Fig. 7: $\mu^*(\nu)$, all I and $\eta$")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def fig15(shear: list[dict], frictionless: list[dict], path: Path) -> None:
+    plt = _plt()
+    I0 = sorted({_f(r, "I") for r in frictionless})[0]
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    for rows, label in ((shear, r"$\mu$ = 0.4"), (frictionless, r"$\mu$ = 0")):
+        sel = sorted((r for r in rows if _f(r, "I") == I0), key=lambda r: _f(r, "eta"))
+        e = [_f(r, "eta") for r in sel]
+        ax[0].errorbar(e, [_f(r, "nu") for r in sel], yerr=[_f(r, "nu_err") for r in sel],
+                       fmt="o-", label=label)
+        ax[1].plot(e, [_f(r, "sliding_fraction") for r in sel], "o-", label=label)
+    ax[0].set(xlabel=r"$\eta$", ylabel=r"$\nu$", xscale="symlog", title=f"(a) I = {I0:g}")
+    ax[1].set(xlabel=r"$\eta$", ylabel="sliding contacts", xscale="symlog", title="(b)")
+    ax[0].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def fig4(walls_dir: Path, biperiodic_dir: Path, path: Path) -> dict:
+    """Profiles between walls and without walls (P = 1, gdot = 0.1, Nc = 0)."""
+    plt = _plt()
+    fig, ax = plt.subplots(1, 4, figsize=(12, 3.8))
+    out = {}
+    for run, style, label in ((walls_dir, "k.:", "walls"), (biperiodic_dir, "r.-", "no wall")):
+        prof = rheology.shear_profiles(run)
+        y = (prof.y - prof.y.min()) / max(prof.y.max() - prof.y.min(), 1e-12)
+        for a, values in zip(ax, (prof.gdot, prof.P, prof.tau, prof.nu)):
+            a.plot(values, y, style, label=label, ms=3)
+        out[label] = {"layers": int(prof.y.size)}
+    for a, label in zip(ax, (r"$\dot\gamma(y)$", "P(y)", "S(y)", r"$\nu(y)$")):
+        a.set_xlabel(label)
+    ax[0].set_ylabel("y / H")
+    ax[0].legend(fontsize=8)
+    fig.suptitle(r"Fig. 4: P = 1, $\dot\gamma$ = 0.1, N$_c$ = 0")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return out
+
+
+def chute_comparison(camp, groups: dict, shear: list[dict], out: Path) -> dict | None:
+    from . import chute
+    rows = groups.get("chute", [])
+    if not rows:
+        return None
+    points = []
+    for r in rows:
+        run_dir = camp.results / r["run_dir"]
+        points.append(chute.local_law(chute.analyze_run(run_dir, progress=False)))
+    law = chute.plane_shear_law([{"eta": _f(r, "eta"), "I": _f(r, "I"), "mu_star": _f(r, "mu_star")}
+                                 for r in shear])
+    chute.plot_fig10(points, law, out / "fig10_chute_vs_shear.png")
+    return chute.compare_fig10(points, law)
+
+
+def markdown(checks: list[dict]) -> str:
+    lines = ["| quantity | paper | ours | criterion | verdict |", "|---|---|---|---|---|"]
+    for c in checks:
+        lines.append(f"| {c['quantity']} | {c['paper']} | {c['ours']} | {c['criterion']} | "
+                     f"**{c['verdict']}** |")
+    return "\n".join(lines) + "\n"
+
+
+def reproduce(campaign: str | Path, results: str | Path | None = None,
+              inputs: str | Path | None = None) -> dict:
+    camp = load_campaign(campaign, results, inputs)
+    table = camp.root / "table.json"
+    if not table.is_file():
+        raise CampaignError(f"{table}: not found; run `cohesive sweep {campaign}` first")
+    rows = json.loads(table.read_text())
+    groups = split_rows(rows)
+    shear = groups["shear"]
+    if not shear:
+        raise CampaignError(f"{table}: no plane-shear rows (deck shear, mu = {MU_DEFAULT})")
+    out = camp.root / "figures"
+    out.mkdir(parents=True, exist_ok=True)
+    summaries = [{"eta": _f(r, "eta"), "I": _f(r, "I"), "mu_star": _f(r, "mu_star"),
+                  "mu_star_err": _f(r, "mu_star_err"), "nu": _f(r, "nu"), "nu_err": _f(r, "nu_err")}
+                 for r in shear]
+    fits = rheology.constitutive_fits(summaries)
+    figures = []
+    if fits:
+        fig6(shear, fits, out / "fig6_friction_dilatancy.png")
+        figures.append("fig6_friction_dilatancy.png")
+    fig7(shear, out / "fig7_mu_of_nu.png")
+    grid_rows = [r for r in shear if len({_f(q, "I") for q in shear if _f(q, "eta") == _f(r, "eta")}) > 1]
+    for key, ylabel, name, title, hline, ratio in (
+            ("Z", "Z", "fig11_coordination.png", "Fig. 11: coordination", None, None),
+            ("eps_p", r"$\epsilon_p$", "fig12_persistence.png", "Fig. 12 h: contact persistence", 1.0, None),
+            ("std_N_over_Nc", r"std(N/N$_c$)", "fig14_normal_force_std.png", "Fig. 14 b", 1.0, None),
+            ("mu_star_normal", r"$\mu^*_N/\mu^*$", "fig17_normal_share.png", "Fig. 17 b: normal share",
+             None, "mu_star_eq81")):
+        fig_vs_eta(grid_rows, key, ylabel, out / name, title, hline, ratio)
+        figures.append(name)
+    figures.append("fig7_mu_of_nu.png")
+    if groups.get("frictionless"):
+        fig15(shear, groups["frictionless"], out / "fig15_frictionless.png")
+        figures.append("fig15_frictionless.png")
+    if groups.get("walls"):
+        w = groups["walls"][0]
+        b = _at(shear, _f(w, "eta"), _f(w, "I"))
+        if b:
+            fig4(camp.results / w["run_dir"], camp.results / b[0]["run_dir"],
+                 out / "fig4_walls_profiles.png")
+            figures.append("fig4_walls_profiles.png")
+    chute_cmp = chute_comparison(camp, groups, shear, out)
+    if chute_cmp is not None:
+        figures.append("fig10_chute_vs_shear.png")
+    checks = comparisons(groups, fits, chute_cmp)
+    result = {"campaign": camp.name, "rows": len(rows), "fits": fits,
+              "alpha_fit": fit_alpha(fits), "chute_vs_shear": chute_cmp, "checks": checks,
+              "figures": figures}
+    (out / "reproduction.json").write_text(json.dumps(result, indent=1, default=float))
+    (out / "reproduction.md").write_text(markdown(checks))
+    return result
+
+
+def register_cli(subparsers) -> None:
+    p = subparsers.add_parser("figures", help="the paper's figures and comparison table "
+                                              "from a campaign's results")
+    p.add_argument("campaign", help="campaign file (TOML)")
+    p.add_argument("--results", default=None)
+    p.add_argument("--inputs", default=None)
+    p.set_defaults(func=_cmd_figures)
+
+
+def _cmd_figures(args) -> int:
+    import sys
+    try:
+        res = reproduce(args.campaign, args.results, args.inputs)
+    except (CampaignError, ValueError, OSError) as err:
+        print(f"cohesive figures: error: {err}", file=sys.stderr)
+        return 2
+    print(markdown(res["checks"]))
+    agree = sum(c["verdict"] == "agrees" for c in res["checks"])
+    folder = load_campaign(args.campaign, args.results, args.inputs).root / "figures"
+    print(f"{agree} of {len(res['checks'])} comparisons agree; {len(res['figures'])} figures, "
+          f"reproduction.json and reproduction.md in {folder}")
+    return 0

@@ -1,0 +1,285 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""The sweep runner (``cohesive sweep``) and the decks' checkpoints.
+
+- a 2 x 2 grid (I x eta) of short shear runs through the runner in local mode:
+  the table holds the four points with their parameters and finite results; a
+  second call runs nothing; ``cohesive figures`` draws from the table;
+- a run killed (SIGKILL) after a checkpoint, with dump frames written past it,
+  then resumed by the runner, gives the same summary.json and the same dump
+  files, byte for byte, as the same point run without interruption;
+- the Slurm job array: ``bash -n``, its #SBATCH lines, and task 1 run with a
+  stand-in ``srun`` that records its arguments and runs them;
+- campaign files and run folders the runner must refuse, and the deck's own
+  refusals of resume without a checkpoint and checkpoints on route lammps.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import INPUTS, LMP, REPO
+
+sys.path.insert(0, str(REPO / "analysis"))
+from cohesive import sweep  # noqa: E402
+
+COHESIVE = [sys.executable, "-m", "cohesive"]
+# short, soft runs: a strain of 2 at I = 0.2-0.3 takes about a second
+TINY = """name = "tiny"
+inputs = "{inputs}"
+[[sweep]]
+name = "shear"
+deck = "shear"
+vars = {{ n = 100, h0 = 1e-3, strain = 2, maxtransient = 4, frames = 10 }}
+grid = {{ I = [0.2, 0.3], eta = [0, 10] }}
+checkpoint = 1
+"""
+# one point, production of 8 blocks with a checkpoint after each, 80 frames
+ONE = """name = "one"
+inputs = "{inputs}"
+[[sweep]]
+name = "shear"
+deck = "shear"
+vars = {{ n = 200, h0 = 1e-3, strain = 8, maxtransient = 6, frames = 80, I = 0.3 }}
+grid = {{ eta = [5] }}
+checkpoint = 1
+"""
+
+
+def _env():
+    # the installed package: its lmp entry point loads the plugin built beside it
+    return dict(os.environ, OMP_NUM_THREADS="1")
+
+
+def _cohesive(*args, cwd, check=True, **kw):
+    proc = subprocess.run(COHESIVE + [str(a) for a in args], cwd=cwd, capture_output=True,
+                          text=True, env=_env(), timeout=600, **kw)
+    if check:
+        assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    return proc
+
+
+def _campaign(tmp_path: Path, text: str, name: str = "campaign.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text.format(inputs=INPUTS))
+    return path
+
+
+@pytest.fixture(scope="module")
+def tiny_grid(tmp_path_factory):
+    work = tmp_path_factory.mktemp("sweep")
+    camp = _campaign(work, TINY)
+    proc = _cohesive("sweep", camp, "--results", work / "results", "--jobs", 2, cwd=work)
+    return work, camp, proc
+
+
+def test_tiny_grid_table(tiny_grid):
+    work, camp, proc = tiny_grid
+    table = work / "results" / "tiny" / "table.csv"
+    rows = list(csv.DictReader(open(table)))
+    assert sorted(r["key"] for r in rows) == sorted(
+        ["I0.2_eta0", "I0.2_eta10", "I0.3_eta0", "I0.3_eta10"])
+    for r in rows:
+        # the parameters of the key are the run's, as its summary.json reports them
+        run_dir = work / "results" / r["run_dir"]
+        summary = json.loads((run_dir / "summary.json").read_text())
+        assert r["key"] == f"I{summary['I']:g}_eta{summary['eta']:g}"
+        assert float(r["I"]) == summary["I"] and float(r["eta"]) == summary["eta"]
+        assert summary["n"] == 100 and summary["strain"] == 2
+        assert float(r["mu_star"]) == pytest.approx(summary["mu_star"], rel=1e-12)
+        for key in ("mu_star", "nu", "Z", "eps_p", "sliding_fraction", "mu_star_normal"):
+            assert math.isfinite(float(r[key])), (r["key"], key, r[key])
+        assert 0.5 < float(r["nu"]) < 0.9
+        # checkpoints were written and the last one kept
+        assert (run_dir / "checkpoint.state").is_file()
+        assert len(list(run_dir.glob("ckpt.*.restart"))) == 1
+        assert not (run_dir / "-p").exists()   # LAMMPS shell mkdir takes no options
+    # cohesion raises mu* at both I (Fig. 6), a physics check the grid can make
+    by = {(float(r["I"]), float(r["eta"])): float(r["mu_star"]) for r in rows}
+    assert by[(0.2, 10)] > by[(0.2, 0)] and by[(0.3, 10)] > by[(0.3, 0)]
+
+
+def test_second_call_runs_nothing(tiny_grid):
+    work, camp, _ = tiny_grid
+    stamps = {p: p.stat().st_mtime_ns for p in (work / "results").rglob("summary.json")}
+    assert len(stamps) == 4
+    t0 = time.perf_counter()
+    proc = _cohesive("sweep", camp, "--results", work / "results", "--list", cwd=work)
+    assert proc.stdout.count("done") == 4, proc.stdout
+    _cohesive("sweep", camp, "--results", work / "results", "--quiet", cwd=work)
+    assert time.perf_counter() - t0 < 30
+    assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
+
+
+def test_figures_from_table(tiny_grid):
+    work, camp, _ = tiny_grid
+    proc = _cohesive("figures", camp, "--results", work / "results", cwd=work)
+    out = work / "results" / "tiny" / "figures"
+    res = json.loads((out / "reproduction.json").read_text())
+    for name in ("fig6_friction_dilatancy.png", "fig7_mu_of_nu.png", "fig11_coordination.png"):
+        assert (out / name).stat().st_size > 5000, name
+    assert set(res["fits"]) == {"0", "10"}
+    assert res["checks"] and all(c["verdict"] in ("agrees", "differs") for c in res["checks"])
+    assert "| quantity | paper | ours |" in proc.stdout
+
+
+def _last_step(path: Path) -> int:
+    if not path.is_file():
+        return -1
+    lines = path.read_bytes().split(b"\n")
+    steps = [int(lines[k + 1]) for k, line in enumerate(lines[:-1])
+             if line.startswith(b"ITEM: TIMESTEP") and lines[k + 1].strip()]
+    return steps[-1] if steps else -1
+
+
+def test_killed_run_resumes_exactly(tmp_path):
+    camp = _campaign(tmp_path, ONE)
+    straight, killed = tmp_path / "straight", tmp_path / "killed"
+    _cohesive("sweep", camp, "--results", straight, "--point", "shear/eta5", cwd=tmp_path)
+
+    run_dir = killed / "one" / "shear" / "eta5"
+    proc = subprocess.Popen(COHESIVE + ["sweep", str(camp), "--results", str(killed),
+                                        "--point", "shear/eta5"], cwd=tmp_path, env=_env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    ckpt = -1
+    try:
+        deadline = time.time() + 300
+        while time.time() < deadline and proc.poll() is None:
+            state = run_dir / "checkpoint.state"
+            if state.is_file() and "stage string production" in state.read_text():
+                ckpt = sweep.checkpoint_step(run_dir)
+                if _last_step(run_dir / "dump.atoms.lammpstrj") > ckpt:
+                    break
+            time.sleep(0.005)
+        assert proc.poll() is None, "the run finished before it could be killed"
+        os.killpg(proc.pid, signal.SIGKILL)   # the runner and its lmp
+        proc.wait()
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert not (run_dir / "summary.json").exists()
+    ckpt = sweep.checkpoint_step(run_dir)
+    assert _last_step(run_dir / "dump.atoms.lammpstrj") > ckpt   # frames to cut back
+
+    proc = _cohesive("sweep", camp, "--results", killed, "--list", cwd=tmp_path)
+    assert "resumable" in proc.stdout
+    _cohesive("sweep", camp, "--results", killed, "--point", "shear/eta5", cwd=tmp_path)
+    assert "resume:" in (run_dir / "stdout.txt").read_text(errors="replace")
+    assert json.loads((run_dir / "timing.json").read_text())["resumed"] is True
+
+    ref = straight / "one" / "shear" / "eta5"
+    a = json.loads((ref / "summary.json").read_text())
+    b = json.loads((run_dir / "summary.json").read_text())
+    assert a == b
+    for name in ("dump.atoms.lammpstrj", "dump.contacts"):
+        assert (ref / name).read_bytes() == (run_dir / name).read_bytes(), name
+    assert (ref / name).stat().st_size > 0
+
+
+def test_truncate_dump_cuts_a_half_written_frame(tmp_path):
+    frame = "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp pp\n" \
+            "0 1\n0 1\n0 1\nITEM: ATOMS id x\n1 0.5\n2 0.25\n"
+    full = frame.format(100) + frame.format(200)
+    path = tmp_path / "d.lammpstrj"
+    path.write_text(full + frame.format(300) + frame.format(400)[:60])
+    assert sweep.truncate_dump(path, 200) == 2
+    assert path.read_text() == full
+    path.write_text(full + frame.format(300)[:-8])   # killed inside the atoms of step 300
+    sweep.truncate_dump(path, 300)
+    assert path.read_text() == full
+
+
+def test_slurm_array(tmp_path):
+    camp = _campaign(tmp_path, TINY)
+    results = tmp_path / "results"
+    proc = _cohesive("sweep", camp, "--results", results, "--slurm", cwd=tmp_path)
+    script = results / "tiny" / "slurm" / "sweep.sbatch"
+    assert "sbatch" in proc.stdout and str(script) in proc.stdout
+    assert subprocess.run(["bash", "-n", str(script)]).returncode == 0
+    text = script.read_text()
+    assert "#SBATCH --array=1-4\n" in text
+    assert "#SBATCH --ntasks=1\n" in text
+    assert '--point "$point" --launcher srun' in text
+    points = (results / "tiny" / "slurm" / "points.txt").read_text().split()
+    assert sorted(points) == sorted(f"shear/I{i}_eta{e}" for i in (0.2, 0.3) for e in (0, 10))
+    assert not list(results.rglob("summary.json")), "--slurm must run nothing"
+
+    # task 1 of the array, with a stand-in srun that logs and runs its command
+    bindir = tmp_path / "bin"
+    bindir.mkdir()
+    log = tmp_path / "srun.log"
+    (bindir / "srun").write_text(f'#!/bin/sh\necho "srun $*" >> {log}\nshift 2\nexec "$@"\n')
+    (bindir / "srun").chmod(0o755)
+    env = dict(_env(), SLURM_ARRAY_TASK_ID="1", PATH=f"{bindir}:{os.environ['PATH']}")
+    res = subprocess.run(["bash", str(script)], env=env, capture_output=True, text=True,
+                         timeout=600)
+    assert res.returncode == 0, res.stderr[-2000:]
+    srun = log.read_text()
+    assert srun.startswith("srun -n 1 ") and "-in " + str(INPUTS / "shear.in") in srun
+    assert "-var checkpoint 1" in srun and "-var I 0.2 -var eta 0" in srun
+    assert (results / "tiny" / points[0] / "summary.json").is_file()
+    # the array written now holds only the 3 points left
+    _cohesive("sweep", camp, "--results", results, "--slurm", cwd=tmp_path)
+    assert "#SBATCH --array=1-3\n" in script.read_text()
+
+
+BAD_CAMPAIGNS = [
+    ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "foo"\n', "deck = 'foo'; accepted shear"),
+    ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\ngrid = { I = 0.1 }\n',
+     "grid.I must be a non-empty list"),
+    ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "chute"\ncheckpoint = 2\n',
+     "the chute deck does not checkpoint"),
+    ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\nvars = { out = "y" }\n',
+     "out is set by the runner"),
+    ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\nvars = { I = 0.1 }\n'
+     'grid = { I = [0.1] }\n', "I is both in vars and in grid"),
+    ('name = "x y"\n[[sweep]]\nname = "a"\ndeck = "shear"\n', "'name' must be a word"),
+    ('name = "x"\n', "no [[sweep]] tables"),
+    ('name = "x"\n[[sweep]\n', "not valid TOML"),
+]
+
+
+@pytest.mark.parametrize("text, expected", BAD_CAMPAIGNS, ids=[e for _, e in BAD_CAMPAIGNS])
+def test_bad_campaign(tmp_path, text, expected):
+    path = tmp_path / "bad.toml"
+    path.write_text(f'inputs = "{INPUTS}"\n' + text)
+    proc = _cohesive("sweep", path, "--results", tmp_path / "r", check=False, cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("cohesive sweep: error:") and expected in proc.stderr, \
+        proc.stderr
+    assert not (tmp_path / "r").exists()
+
+
+def test_point_folder_of_other_parameters_is_refused(tiny_grid, tmp_path):
+    work, camp, _ = tiny_grid
+    other = _campaign(tmp_path, TINY.replace("strain = 2", "strain = 3"))
+    proc = _cohesive("sweep", other, "--results", work / "results", check=False, cwd=tmp_path)
+    assert proc.returncode == 2 and "holds a run with other parameters" in proc.stderr
+
+
+def _deck(tmp_path, *var):
+    cmd = [LMP, "-in", str(INPUTS / "shear.in"), "-nocite", "-var", "deckdir", f"{INPUTS}/",
+           "-var", "out", str(tmp_path / "out")] + list(var)
+    return subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=60)
+
+
+def test_deck_resume_without_checkpoint(tmp_path):
+    proc = _deck(tmp_path, "-var", "resume", "yes")
+    assert proc.returncode == 1
+    assert "ERROR: resume yes: " in proc.stdout and "checkpoint.state not found" in proc.stdout
+
+
+def test_deck_checkpoint_needs_route_project(tmp_path):
+    proc = _deck(tmp_path, "-var", "route", "lammps", "-var", "checkpoint", "2")
+    assert proc.returncode == 1
+    assert "ERROR: variable checkpoint = 2: checkpoints need route project" in proc.stdout
