@@ -279,25 +279,16 @@ def velocity_profiles(run_dir, gdot: float) -> dict:
     frames = read_dump(run_dir / "dump.atoms.lammpstrj")
     if not frames:
         return {}
+    from cohesive.rheology import homogeneity_frame
     D, rate_max, profiles = [], [], []
     nb0 = None
     for f in frames:
         box = f["box"]
-        H = box["ly"]
-        nb = nb0 or max(4, int(round(H)))
-        nb0 = nb
-        y = np.mod(f["y"] - box["ylo"], H) / H
-        k = np.minimum((y * nb).astype(int), nb - 1)
-        cnt = np.bincount(k, minlength=nb)
-        v = np.bincount(k, weights=f["vx"], minlength=nb) / np.maximum(cnt, 1)
-        yc = (np.arange(nb) + 0.5) / nb
-        good = cnt > 0
-        a, b = np.polyfit(yc[good], v[good], 1)
-        resid = v[good] - (a * yc[good] + b)
-        V = gdot * H
-        D.append(float(np.sqrt(np.mean(resid ** 2)) / V))
-        rate_max.append(float(np.max(np.abs(np.diff(v))) * nb / V))
-        profiles.append((v - v.mean()) / V)
+        nb0 = nb0 or max(4, int(round(box["ly"])))
+        d, r, prof = homogeneity_frame(f["y"], f["vx"], box["ylo"], box["ly"], gdot, nb0)
+        D.append(d)
+        rate_max.append(r)
+        profiles.append(prof)
     prof = np.array(profiles)
     return {"D": float(np.mean(D)), "D_err": float(np.std(D, ddof=1) / math.sqrt(len(D))) if len(D) > 1
             else float("nan"), "rate_max": float(np.mean(rate_max)), "frames": len(frames),

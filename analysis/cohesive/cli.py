@@ -17,7 +17,22 @@ def _cmd_summary(args: argparse.Namespace) -> int:
     except SummaryError as err:
         print(f"cohesive summary: error: {err}", file=sys.stderr)
         return 2
-    print(json.dumps(data, indent=2) if args.json else format_summary(data))
+    if args.json:
+        print(json.dumps(data, indent=2))
+        return 0
+    print(format_summary(data))
+    if data.get("geometry") == "biperiodic":
+        # localisation (section 5.1: shear bands from eta ~ 100) from the dump
+        from .rheology import LOCALISED_D, localisation
+        try:
+            loc = localisation(args.run_dir)
+        except (ValueError, OSError) as err:
+            print(f"shear profile: not measured ({err})")
+        else:
+            verdict = "LOCALISED: a shear band" if loc["localised"] else "homogeneous"
+            print(f"shear profile: D = {loc['localisation_D']:.3f} +/- "
+                  f"{loc['localisation_D_err']:.3f} over {loc['localisation_layers']} layers, "
+                  f"{verdict} (localised above D = {LOCALISED_D})")
     return 0
 
 

@@ -77,6 +77,57 @@ def shear_profiles(run_dir: str | Path, dy: float = 1.0, progress: bool = False)
         return layer_profiles(frames, io.iter_contacts(files.contacts), dy=dy, shear_rate=gdot)
 
 
+#: D above which a bi-periodic run is reported as localised: a linear profile
+#: with noise gives D ~ 0.02-0.05 (n = 800, eta <= 100, docs/benchmarks.md);
+#: a shear band between rigid blocks D ~ 0.1 or more
+LOCALISED_D = 0.1
+
+
+def homogeneity_frame(y: np.ndarray, vx: np.ndarray, ylo: float, ly: float,
+                      gdot: float, layers: int | None = None) -> tuple[float, float, np.ndarray]:
+    """Homogeneity of the shear in one frame of a bi-periodic cell (section 5.1).
+
+    The mean v_x in ``layers`` layers (default: about one per d) across the
+    cell height H, a straight-line fit, and D = rms(v_layer - fit)/(gdot H):
+    0 for a linear profile, about 0.1 or more for a shear band between rigid
+    blocks.  Returns D, the largest layer-to-layer shear rate over gdot, and
+    the layer velocities minus their mean, over gdot H."""
+    nb = layers or max(4, int(round(ly)))
+    frac = np.mod(np.asarray(y) - ylo, ly) / ly
+    k = np.minimum((frac * nb).astype(int), nb - 1)
+    cnt = np.bincount(k, minlength=nb)
+    v = np.bincount(k, weights=vx, minlength=nb) / np.maximum(cnt, 1)
+    yc = (np.arange(nb) + 0.5) / nb
+    good = cnt > 0
+    slope, icpt = np.polyfit(yc[good], v[good], 1)
+    V = gdot * ly
+    D = float(np.sqrt(np.mean((v[good] - (slope * yc[good] + icpt)) ** 2)) / V)
+    rate_max = float(np.max(np.abs(np.diff(v))) * nb / V)
+    return D, rate_max, (v - v.mean()) / V
+
+
+def localisation(run_dir: str | Path, progress: bool = False) -> dict:
+    """Frame average of :func:`homogeneity_frame` over a bi-periodic run's dump,
+    and ``localised`` = D > LOCALISED_D (the paper sees shear bands from eta ~ 100)."""
+    files = check_run(run_dir)
+    gdot = float(files.summary.get("I", 0.0))
+    D, rate = [], []
+    layers = None
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Reader has no dt")
+        for f in io.iter_frames(files.atoms, progress=progress):
+            layers = layers or max(4, int(round(f.box.ly)))
+            d, r, _ = homogeneity_frame(f.y, f.vx, f.box.ylo, f.box.ly, gdot, layers)
+            D.append(d)
+            rate.append(r)
+    D_mean = float(np.mean(D))
+    return {"localisation_D": D_mean,
+            "localisation_D_err": float(np.std(D, ddof=1) / np.sqrt(len(D))) if len(D) > 1
+            else float("nan"),
+            "shear_rate_max": float(np.mean(rate)), "localised": bool(D_mean > LOCALISED_D),
+            "localisation_layers": layers}
+
+
 def fit_linear(x: np.ndarray, y: np.ndarray, err: np.ndarray | None = None) -> dict:
     """Weighted least squares y = c0 + c1 x: c0, c1, their standard errors,
     chi2 per degree of freedom (errors scaled by sqrt(chi2/dof) when > 1)."""
@@ -220,6 +271,8 @@ def analyze(run_dir: str | Path, dy: float = 1.0, figures: bool = True,
                    "Z": ts["Z_mean"], "Z_err": ts["Z_mean_err"],
                    "series": {k: ts[k].tolist() for k in ("strain", "mu_star", "nu", "Z")},
                    "profiles": prof.as_dict()})
+    if io.read_run(run_dir).get("geometry") == "biperiodic":
+        result.update(localisation(run_dir))
     if figures:
         plot_time_series(ts, run_dir / "rheology_time_series.png")
         plot_profiles(prof, run_dir / "fig4_profiles.png")
