@@ -283,3 +283,21 @@ def test_deck_checkpoint_needs_route_project(tmp_path):
     proc = _deck(tmp_path, "-var", "route", "lammps", "-var", "checkpoint", "2")
     assert proc.returncode == 1
     assert "ERROR: variable checkpoint = 2: checkpoints need route project" in proc.stdout
+
+
+def test_campaign_files_of_the_repository(tmp_path):
+    """The reduced grid as docs/reproduction.md states it; the full grid of
+    section 4.4 (6 I x 36 eta, 0 <= eta <= 85, h0 = 1e-5) as one Slurm array."""
+    reduced = sweep.load_campaign(INPUTS / "campaigns" / "reduced.toml", results=tmp_path)
+    grid = [p for p in reduced.points if p.sweep == "plane_shear"]
+    assert len(grid) == 36
+    assert {p.variables["I"] for p in grid} == {"0.01", "0.025", "0.05", "0.1", "0.2", "0.3"}
+    assert {p.variables["h0"] for p in grid} == {"1e-05"}
+    full = sweep.load_campaign(INPUTS / "campaigns" / "full.toml", results=tmp_path)
+    grid = [p for p in full.points if p.sweep == "plane_shear"]
+    etas = sorted({float(p.variables["eta"]) for p in grid})
+    assert len(grid) == 216 and len(etas) == 36 and etas[0] == 0 and etas[-1] == 85
+    assert {p.variables["h0"] for p in grid} == {"1e-05"} and {p.variables["n"] for p in grid} == {"800"}
+    script = sweep.write_slurm(full)
+    assert subprocess.run(["bash", "-n", str(script)]).returncode == 0
+    assert f"#SBATCH --array=1-{len(full.points)}%100\n" in script.read_text()
