@@ -42,6 +42,7 @@ import shlex
 import shutil
 import subprocess
 import sys
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -438,10 +439,28 @@ def run_local(camp: Campaign, jobs: int, launcher: str = "auto", lmp: str | None
     # steps per strain), so that the last minutes do not wait on one long point
     todo.sort(key=lambda p: ({"chute": 0, "walls": 1}.get(p.deck, 2),
                              float(p.variables.get("I", 1.0))))
+    running: dict[str, Point] = {}
+    stop = threading.Event()
+
+    def one(p: Point) -> dict:
+        running[p.ident] = p
+        try:
+            return run_point(camp, p, launcher, lmp)
+        finally:
+            running.pop(p.ident, None)
+
+    def monitor() -> None:
+        # the bar counts points; the postfix shows where the running ones are
+        while not stop.wait(5.0):
+            bar.set_postfix_str("; ".join(f"{k} {_where(p.run_dir)}"
+                                          for k, p in sorted(running.copy().items())))
+
+    watcher = threading.Thread(target=monitor, daemon=True) if bar is not None else None
+    if watcher is not None:
+        watcher.start()
     with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = {pool.submit(run_point, camp, p, launcher, lmp): p for p in todo}
+        futures = {pool.submit(one, p): p for p in todo}
         for fut in as_completed(futures):
-            p = futures[fut]
             try:
                 rows.append(fut.result())
             except CampaignError as err:
@@ -449,14 +468,36 @@ def run_local(camp: Campaign, jobs: int, launcher: str = "auto", lmp: str | None
                 if bar is not None:
                     bar.write(f"FAILED {err}")
             if bar is not None:
-                bar.set_postfix_str(p.ident)
+                bar.set_description(f"{camp.name}: {len(rows)} done, {len(failures)} failed")
                 bar.update(1)
+    stop.set()
     if bar is not None:
         bar.close()
     write_table(camp, rows)
     if failures:
         raise CampaignError(f"{len(failures)} point(s) failed:\n" + "\n".join(failures))
     return rows
+
+
+def _where(run_dir: Path) -> str:
+    """Where a running point is: the first two columns of its last thermo line
+    (step and strain for the shear decks, step and time for the chute)."""
+    log = run_dir / "log.lammps"
+    try:
+        with open(log, "rb") as fh:
+            fh.seek(max(0, log.stat().st_size - 4096))
+            lines = fh.read().decode(errors="replace").splitlines()
+    except OSError:
+        return "starting"
+    for line in reversed(lines):
+        words = line.split()
+        if len(words) > 3:
+            try:
+                values = [float(w) for w in words[:2]]
+            except ValueError:
+                continue
+            return f"at {values[1]:.1f}"
+    return "starting"
 
 
 def collect(camp: Campaign) -> list[dict]:
