@@ -357,10 +357,18 @@ def fig4(walls_dir: Path, biperiodic_dir: Path, path: Path) -> dict:
     out = {}
     for run, style, label in ((walls_dir, "k.:", "walls"), (biperiodic_dir, "r.-", "no wall")):
         prof = rheology.shear_profiles(run)
-        y = (prof.y - prof.y.min()) / max(prof.y.max() - prof.y.min(), 1e-12)
+        # between walls, the two layers at each wall hold wall grains (their
+        # mutual overlaps make a meaningless stress): the flowing layer only
+        sel = slice(2, -2) if label == "walls" else slice(None)
+        yy = prof.y[sel]
+        y = (yy - yy.min()) / max(yy.max() - yy.min(), 1e-12)
         for a, values in zip(ax, (prof.gdot, prof.P, prof.tau, prof.nu)):
-            a.plot(values, y, style, label=label, ms=3)
-        out[label] = {"layers": int(prof.y.size)}
+            a.plot(values[sel], y, style, label=label, ms=3)
+        out[label] = {"layers": int(yy.size),
+                      **{f"{k}_mean": float(np.mean(v[sel])) for k, v in
+                         (("gdot", prof.gdot), ("P", prof.P), ("S", prof.tau), ("nu", prof.nu))},
+                      **{f"{k}_std": float(np.std(v[sel])) for k, v in
+                         (("gdot", prof.gdot), ("P", prof.P), ("S", prof.tau), ("nu", prof.nu))}}
     for a, label in zip(ax, (r"$\dot\gamma(y)$", "P(y)", "S(y)", r"$\nu(y)$")):
         a.set_xlabel(label)
     ax[0].set_ylabel("y / H")
@@ -430,18 +438,19 @@ def reproduce(campaign: str | Path, results: str | Path | None = None,
     if groups.get("frictionless"):
         fig15(shear, groups["frictionless"], out / "fig15_frictionless.png")
         figures.append("fig15_frictionless.png")
+    result_fig4 = None
     if groups.get("walls"):
         w = groups["walls"][0]
         b = _at(shear, _f(w, "eta"), _f(w, "I"))
         if b:
-            fig4(camp.results / w["run_dir"], camp.results / b[0]["run_dir"],
-                 out / "fig4_walls_profiles.png")
+            result_fig4 = fig4(camp.results / w["run_dir"], camp.results / b[0]["run_dir"],
+                               out / "fig4_walls_profiles.png")
             figures.append("fig4_walls_profiles.png")
     chute_cmp = chute_comparison(camp, groups, shear, out)
     if chute_cmp is not None:
         figures.append("fig10_chute_vs_shear.png")
     checks = comparisons(groups, fits, chute_cmp)
-    result = {"campaign": camp.name, "rows": len(rows), "fits": fits,
+    result = {"campaign": camp.name, "rows": len(rows), "fits": fits, "fig4": result_fig4,
               "alpha_fit": fit_alpha(fits), "chute_vs_shear": chute_cmp, "checks": checks,
               "figures": figures}
     (out / "reproduction.json").write_text(json.dumps(result, indent=1, default=float))
