@@ -180,9 +180,11 @@ def comparisons(groups: dict[str, list[dict]], fits: dict, chute_cmp: dict | Non
     share0 = [(_f(r, "mu_star_normal") / _f(r, "mu_star_eq81"), _f(r, "I")) for r in _at(shear, 0.0)]
     sharec = [(_f(r, "mu_star_normal") / _f(r, "mu_star_eq81"), _f(r, "eta"), _f(r, "I"))
               for r in shear if _f(r, "eta") >= 10]
+    share0 = [t for t in share0 if math.isfinite(t[0])]
+    sharec = [t for t in sharec if math.isfinite(t[0])]
     if share0 and sharec:
-        m0 = float(np.nanmean([v for v, _ in share0]))
-        mc = float(np.nanmean([v for v, _, _ in sharec]))
+        m0 = float(np.mean([v for v, _ in share0]))
+        mc = float(np.mean([v for v, _, _ in sharec]))
         out.append(_check(
             "normal-force share of mu* (eq. 8.1)", "≈ 90 % (eta = 0) -> ≈ 70 % (eta ≳ 10)",
             f"{100 * m0:.0f} % (eta = 0, mean over I), {100 * mc:.0f} % (eta >= 10)",

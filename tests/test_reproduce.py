@@ -1,0 +1,77 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""The comparison logic of ``cohesive figures`` on a synthetic table: rows
+made from a known law must give back its parameters (mu*_min, b, nu_max, a,
+alpha) and the verdicts the stated criteria imply, both ways."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "analysis"))
+from cohesive import reproduce, rheology  # noqa: E402
+
+ETAS = (0.0, 2.0, 10.0, 30.0, 70.0)
+IS = (0.01, 0.1, 0.3)
+
+
+def law(eta, alpha=0.012):
+    """mu*_min flat to eta = 10 then alpha eta; nu_max dropping by eta = 2."""
+    mu_min = 0.25 + alpha * max(eta - 10.0, 0.0)
+    b = 1.0 + 0.2 * max(eta - 10.0, 0.0)
+    nu_max = 0.82 - 0.03 * min(eta, 2.0) - 0.0005 * max(eta - 2.0, 0.0)
+    a = 0.3 if eta == 0 else 0.2 * (1 - eta / 80.0)
+    return mu_min, b, nu_max, a
+
+
+def table(alpha=0.012):
+    rows = []
+    for eta in ETAS:
+        mu_min, b, nu_max, a = law(eta, alpha)
+        for I in IS:
+            rows.append({"sweep": "grid", "deck": "shear", "key": f"I{I}_eta{eta}", "eta": eta,
+                         "I": I, "mu": 0.4, "mu_star": mu_min + b * I, "mu_star_err": 1e-3,
+                         "nu": nu_max - a * I, "nu_err": 1e-4})
+    return rows
+
+
+def fits_of(rows):
+    return rheology.constitutive_fits([{k: r[k] for k in ("eta", "I", "mu_star", "mu_star_err",
+                                                           "nu", "nu_err")} for r in rows])
+
+
+def test_fits_recover_the_law():
+    fits = fits_of(table())
+    for eta in ETAS:
+        mu_min, b, nu_max, a = law(eta)
+        f = fits[f"{eta:g}"]
+        assert f["mu_min"] == pytest.approx(mu_min, abs=1e-9)
+        assert f["b"] == pytest.approx(b, abs=1e-9)
+        assert f["nu_max"] == pytest.approx(nu_max, abs=1e-9)
+        assert f["a"] == pytest.approx(a, abs=1e-9)
+    alpha = reproduce.fit_alpha(fits)
+    # mu*_min over eta >= 10 is 0.25 + 0.012 (eta - 10): slope alpha
+    assert alpha["c1"] == pytest.approx(0.012, abs=1e-9)
+
+
+@pytest.mark.parametrize("alpha, verdict", [(0.012, "agrees"), (0.03, "differs")])
+def test_alpha_verdict(alpha, verdict):
+    rows = table(alpha)
+    checks = {c["quantity"]: c for c in reproduce.comparisons(
+        reproduce.split_rows(rows), fits_of(rows), None)}
+    assert checks["alpha of mu*_min(eta) = mu*_min(0) + alpha eta"]["verdict"] == verdict
+    assert checks["mu* at eta = 0, small I"]["verdict"] == "agrees"
+    assert checks["mu*_min(eta) flat below eta ≈ 10, rising steeply above"]["verdict"] == "agrees"
+    assert checks["nu_max(eta) falls strongly for eta ≲ 2, then more slowly"]["verdict"] == "agrees"
+
+
+def test_split_rows_by_deck_and_friction():
+    rows = table() + [dict(table()[0], mu=0.0, sweep="frictionless"),
+                      {"sweep": "walls", "deck": "walls", "key": "point", "eta": 0, "I": 0.1},
+                      {"sweep": "chute", "deck": "chute", "key": "Bog100", "Bog": 100}]
+    groups = reproduce.split_rows(rows)
+    assert len(groups["shear"]) == len(ETAS) * len(IS)
+    assert len(groups["frictionless"]) == 1 and len(groups["walls"]) == 1
+    assert len(groups["chute"]) == 1
