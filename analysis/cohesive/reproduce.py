@@ -139,16 +139,18 @@ def comparisons(groups: dict[str, list[dict]], fits: dict, chute_cmp: dict | Non
         z_rows = {(_f(r, "eta"), _f(r, "I")): _f(r, "Z") for r in shear}
         e5 = [e for e in etas if e <= 5]
         I0 = 0.1 if 0.1 in Is else Is[len(Is) // 2]
-        zs = [z_rows.get((e, I0), float("nan")) for e in e5]
-        strong = [e for e in etas if e >= 30]
-        z_high_I = [z_rows.get((e, max(Is)), float("nan")) for e in strong]
+        e5 = [e for e in e5 if math.isfinite(z_rows.get((e, I0), float("nan")))]
+        zs = [z_rows[(e, I0)] for e in e5]
+        strong = [e for e in etas if e >= 30
+                  and math.isfinite(z_rows.get((e, max(Is)), float("nan")))]
+        z_high_I = [z_rows[(e, max(Is))] for e in strong]
         if len(e5) >= 2:
             out.append(_check(
                 "Z rises with eta for eta ≲ 5", "strong rise",
                 f"Z(I = {I0:g}) = " + ", ".join(f"{z:.2f} (eta {e:g})" for e, z in zip(e5, zs)),
                 bool(np.all(np.diff(zs) > 0)), "increasing over eta <= 5", "fig11_coordination.png"))
         if strong:
-            zm = float(np.nanmean(z_high_I))
+            zm = float(np.mean(z_high_I))
             out.append(_check(
                 "Z at the largest I for strong cohesion", "≈ 2.5",
                 f"Z(I = {max(Is):g}) = " + ", ".join(f"{z:.2f} (eta {e:g})"
