@@ -68,7 +68,11 @@ def fit_alpha(fits: dict, eta_min: float = 10.0) -> dict:
         return {"c0": float("nan"), "c1": float("nan"), "c0_err": float("nan"),
                 "c1_err": float("nan"), "points": len(pts)}
     arr = np.array(pts)
-    return rheology.fit_linear(arr[:, 0], arr[:, 1], np.maximum(arr[:, 2], 1e-6))
+    # weights from the fits' errors when every one is known (a fit through two
+    # I values has none): otherwise unweighted
+    err = arr[:, 2] if np.all(np.isfinite(arr[:, 2])) else None
+    return rheology.fit_linear(arr[:, 0], arr[:, 1],
+                               None if err is None else np.maximum(err, 1e-6))
 
 
 def comparisons(groups: dict[str, list[dict]], fits: dict, chute_cmp: dict | None) -> list[dict]:
@@ -133,7 +137,7 @@ def comparisons(groups: dict[str, list[dict]], fits: dict, chute_cmp: dict | Non
             f"{_pm(F[2.0]['a'], F[2.0]['a_err'], '.3f')} (2), "
             f"{_pm(a_top, F[e_top]['a_err'], '.3f')} ({e_top:g})",
             F[2.0]["a"] < F[0.0]["a"] and abs(a_top) < 0.25 * F[0.0]["a"] + 2 * F[e_top]["a_err"],
-            "a(2) < a(0) and |a(max eta)| < a(0)/4 + 2 sigma", "fig6_friction_dilatancy.png"))
+            "a(2) < a(0) and abs(a(max eta)) < a(0)/4 + 2 sigma", "fig6_friction_dilatancy.png"))
     # --- coordination (Fig. 11)
     if Is and etas:
         z_rows = {(_f(r, "eta"), _f(r, "I")): _f(r, "Z") for r in shear}
@@ -241,7 +245,7 @@ def comparisons(groups: dict[str, list[dict]], fits: dict, chute_cmp: dict | Non
         out.append(_check(
             "chute local law vs plane-shear law (Fig. 10)", "agree",
             f"mean relative deviation {100 * rel:+.0f} %, rms {chute_cmp['rms_deviation']:.3f} "
-            f"over {chute_cmp['compared']} layers", abs(rel) <= 0.2, "|mean deviation| <= 20 %",
+            f"over {chute_cmp['compared']} layers", abs(rel) <= 0.2, "abs(mean deviation) <= 20 %",
             "fig10_chute_vs_shear.png"))
     return out
 
