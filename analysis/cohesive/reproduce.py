@@ -218,20 +218,23 @@ def comparisons(groups: dict[str, list[dict]], fits: dict, chute_cmp: dict | Non
                 "sliding contacts reduced for eta ≲ 2 (mu = 0.4)", "strong reduction",
                 f"sliding fraction {s0:.3f} (eta 0) -> {s2:.3f} (eta 2)", s2 < 0.7 * s0,
                 "fraction at eta = 2 < 0.7 x at eta = 0", "fig15_frictionless.png"))
-    # --- walls (Fig. 4)
+    # --- walls (Fig. 4): the bulk between walls shears at I_local < I (the
+    # grains slip at the walls), so it is compared with the bi-periodic law at
+    # its own I_local
     walls = groups.get("walls", [])
     if walls:
         w = walls[0]
-        b = _at(shear, _f(w, "eta"), _f(w, "I"))
-        if b:
-            b = b[0]
-            dmu = _f(w, "mu_star") - _f(b, "mu_star")
-            err = math.hypot(_f(w, "mu_star_err"), _f(b, "mu_star_err"))
+        eta_w, I_w = _f(w, "eta"), _f(w, "I_local")
+        f = F.get(eta_w)
+        if f is not None and math.isfinite(I_w):
+            pred = f["mu_min"] + f["b"] * I_w
+            pred_err = math.hypot(f["mu_min_err"], f["b_err"] * I_w)
+            err = math.hypot(_f(w, "mu_star_err"), pred_err if math.isfinite(pred_err) else 0.0)
             out.append(_check(
-                "bulk mu* between walls vs bi-periodic (eta = 0, I = 0.1)", "the same",
-                f"walls {_pm(_f(w, 'mu_star'), _f(w, 'mu_star_err'))} (I_local "
-                f"{_f(w, 'I_local'):.3f}), bi-periodic {_pm(_f(b, 'mu_star'), _f(b, 'mu_star_err'))}",
-                abs(dmu) <= max(3 * err, 0.03 * _f(b, "mu_star")), "within 3 sigma or 3 %",
+                f"bulk mu* between walls vs the bi-periodic law (eta = {eta_w:g})", "the same",
+                f"walls {_pm(_f(w, 'mu_star'), _f(w, 'mu_star_err'))} at I_local = {I_w:.4f}; "
+                f"bi-periodic law there {_pm(pred, pred_err)}",
+                abs(_f(w, "mu_star") - pred) <= max(3 * err, 0.03 * pred), "within 3 sigma or 3 %",
                 "fig4_walls_profiles.png"))
     # --- chute (Figs. 8-10)
     for r in groups.get("chute", []):
