@@ -19,7 +19,8 @@ from . import io
 
 #: keys of analysis.json taken from each family (with their *_err)
 KEYS = {
-    "rheology": ("mu_star", "nu", "Z", "localisation_D", "shear_rate_max", "localised"),
+    "rheology": ("mu_star", "nu", "Z", "localisation_D", "localisation_D_noise",
+                 "localisation_D_excess", "shear_rate_max", "localised"),
     "microstructure": ("delta_nu", "ell_nu", "ell_p", "eps_p", "ell_v"),
     "network": ("mu_star_normal", "mu_star_tangential", "mu_star_fabric", "mu_star_eq81",
                 "sliding_fraction", "std_N_over_Nc", "h_star", "h_star_eq44"),

@@ -31,8 +31,10 @@ def _cmd_summary(args: argparse.Namespace) -> int:
         else:
             verdict = "LOCALISED: a shear band" if loc["localised"] else "homogeneous"
             print(f"shear profile: D = {loc['localisation_D']:.3f} +/- "
-                  f"{loc['localisation_D_err']:.3f} over {loc['localisation_layers']} layers, "
-                  f"{verdict} (localised above D = {LOCALISED_D})")
+                  f"{loc['localisation_D_err']:.3f} over {loc['localisation_layers']} layers "
+                  f"(noise of the layer means {loc['localisation_D_noise']:.3f}, excess "
+                  f"{loc['localisation_D_excess']:.3f}): {verdict} (localised above an "
+                  f"excess of {LOCALISED_D})")
     return 0
 
 

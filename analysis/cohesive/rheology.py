@@ -84,47 +84,63 @@ LOCALISED_D = 0.1
 
 
 def homogeneity_frame(y: np.ndarray, vx: np.ndarray, ylo: float, ly: float,
-                      gdot: float, layers: int | None = None) -> tuple[float, float, np.ndarray]:
+                      gdot: float, layers: int | None = None) -> tuple[float, float, np.ndarray, float]:
     """Homogeneity of the shear in one frame of a bi-periodic cell (section 5.1).
 
     The mean v_x in ``layers`` layers (default: about one per d) across the
     cell height H, a straight-line fit, and D = rms(v_layer - fit)/(gdot H):
     0 for a linear profile, about 0.1 or more for a shear band between rigid
-    blocks.  Returns D, the largest layer-to-layer shear rate over gdot, and
-    the layer velocities minus their mean, over gdot H."""
+    blocks.  The layer means carry the noise of the velocity fluctuations,
+    D_noise = sqrt(<var_k / n_k>)/(gdot H) (var_k, n_k: variance of v_x and
+    number of grains in layer k), large at small I where the fluctuations are
+    large against gdot d.  Returns D, the largest layer-to-layer shear rate
+    over gdot, the layer velocities minus their mean over gdot H, and D_noise."""
     nb = layers or max(4, int(round(ly)))
     frac = np.mod(np.asarray(y) - ylo, ly) / ly
     k = np.minimum((frac * nb).astype(int), nb - 1)
     cnt = np.bincount(k, minlength=nb)
     v = np.bincount(k, weights=vx, minlength=nb) / np.maximum(cnt, 1)
+    v2 = np.bincount(k, weights=np.asarray(vx) ** 2, minlength=nb) / np.maximum(cnt, 1)
     yc = (np.arange(nb) + 0.5) / nb
-    good = cnt > 0
+    good = cnt > 1
     slope, icpt = np.polyfit(yc[good], v[good], 1)
     V = gdot * ly
     D = float(np.sqrt(np.mean((v[good] - (slope * yc[good] + icpt)) ** 2)) / V)
+    var = np.maximum(v2 - v ** 2, 0.0) * cnt / np.maximum(cnt - 1, 1)   # unbiased
+    D_noise = float(np.sqrt(np.mean(var[good] / cnt[good])) / V)
     rate_max = float(np.max(np.abs(np.diff(v))) * nb / V)
-    return D, rate_max, (v - v.mean()) / V
+    return D, rate_max, (v - v.mean()) / V, D_noise
 
 
 def localisation(run_dir: str | Path, progress: bool = False) -> dict:
-    """Frame average of :func:`homogeneity_frame` over a bi-periodic run's dump,
-    and ``localised`` = D > LOCALISED_D (the paper sees shear bands from eta ~ 100)."""
+    """Frame average of :func:`homogeneity_frame` over a bi-periodic run's dump.
+
+    ``localisation_D`` is the measured D, ``localisation_D_noise`` what the
+    noise of the layer means alone gives, ``localisation_D_excess`` =
+    sqrt(D^2 - D_noise^2) (0 when D is all noise) the part a non-linear mean
+    profile makes; ``localised`` = D_excess > LOCALISED_D (the paper sees
+    shear bands from eta ~ 100)."""
     files = check_run(run_dir)
     gdot = float(files.summary.get("I", 0.0))
-    D, rate = [], []
+    D, rate, noise = [], [], []
     layers = None
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Reader has no dt")
         for f in io.iter_frames(files.atoms, progress=progress):
             layers = layers or max(4, int(round(f.box.ly)))
-            d, r, _ = homogeneity_frame(f.y, f.vx, f.box.ylo, f.box.ly, gdot, layers)
+            d, r, _, dn = homogeneity_frame(f.y, f.vx, f.box.ylo, f.box.ly, gdot, layers)
             D.append(d)
             rate.append(r)
-    D_mean = float(np.mean(D))
-    return {"localisation_D": D_mean,
+            noise.append(dn)
+    D2 = np.array(D) ** 2
+    excess = np.sqrt(np.maximum(D2 - np.array(noise) ** 2, 0.0))
+    D_excess = float(np.mean(excess))
+    return {"localisation_D": float(np.mean(D)),
             "localisation_D_err": float(np.std(D, ddof=1) / np.sqrt(len(D))) if len(D) > 1
             else float("nan"),
-            "shear_rate_max": float(np.mean(rate)), "localised": bool(D_mean > LOCALISED_D),
+            "localisation_D_noise": float(np.mean(noise)),
+            "localisation_D_excess": D_excess,
+            "shear_rate_max": float(np.mean(rate)), "localised": bool(D_excess > LOCALISED_D),
             "localisation_layers": layers}
 
 

@@ -56,7 +56,8 @@ SUMMARY_KEYS = ("mu_star", "mu_star_err", "nu", "nu_err", "Z", "Z_err", "P0_over
                 "P0_over_P_err", "I_local", "I_local_err", "time_to_steady",
                 "steady_detected", "steps", "timestep")
 #: analysis.json keys copied into the table
-ANALYSIS_KEYS = ("localisation_D", "shear_rate_max", "localised", "delta_nu", "ell_nu", "ell_p", "eps_p", "ell_v", "mu_star_normal",
+ANALYSIS_KEYS = ("localisation_D", "localisation_D_noise", "localisation_D_excess",
+                 "shear_rate_max", "localised", "delta_nu", "ell_nu", "ell_p", "eps_p", "ell_v", "mu_star_normal",
                  "mu_star_tangential", "mu_star_fabric", "mu_star_eq81", "sliding_fraction",
                  "std_N_over_Nc", "h_star", "h_star_eq44", "plug_thickness", "surface",
                  "nu_bulk", "tau_over_syy", "tau_over_P", "tan_theta")
