@@ -37,6 +37,8 @@ class FixCohesiveHistory : public Fix {
   void min_pre_exchange() override;
   void min_post_neighbor() override;
   void post_run() override;
+  // the pair style changed the slots: the partner lists are behind them
+  void slots_changed() { partners_current = false; }
   void write_restart(FILE *) override;
   void restart(char *) override;
 

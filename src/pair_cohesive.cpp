@@ -150,6 +150,10 @@ void PairCohesive::compute(int eflag, int vflag)
   // the setup force evaluation repeats the last one: history must not advance
   const bool advance = (update->setupflag == 0);
 
+  // a run continued without setup (run ... pre no) has not unfolded the
+  // partner lists since the last post_run: they must be folded again there
+  if (advance) fix_history->slots_changed();
+
   const int inum = list->inum;
   const int *const ilist = list->ilist;
   const int *const numneigh = list->numneigh;

@@ -196,7 +196,7 @@ def test_contact_dump_stress_equals_the_virial_of_a_stiff_sheared_cell(tmp_path)
     same steps."""
     out = tmp_path / "out"
     run_lammps(f"include {INPUTS / 'shear.in'}\n", tmp_path,
-               variables=dict(n=200, h0=1e-5, strain=2, frames=20, out=out,
+               variables=dict(n=200, h0=1e-5, strain=10, frames=100, out=out,
                               deckdir=f"{INPUTS}/"), timeout=300)
     tables = cio.read_thermo(out / "log.lammps")
     steps = np.concatenate([t["Step"] for t in tables])
@@ -215,7 +215,12 @@ def test_contact_dump_stress_equals_the_virial_of_a_stiff_sheared_cell(tmp_path)
     # and the sub-step weighting of the contacts that begin or end in the
     # step (the virial has them, the dump lists touching pairs only): small
     # and of either sign.  Images placed with the new box gave a bias of
-    # +0.036 (all 100 frames of the default run)
+    # +0.036 (all 100 frames of the default run).  A contact in its first,
+    # partial step is the one large term: its viscous force phi N_v ~
+    # phi 1.3 sqrt(m kn / 2) v_n is ~15 at v_n ~ 0.1, i.e. ~0.04 in mu* over
+    # this 20 x 10 cell, so a few of the ~100 steps compared (a strain of 10,
+    # thermo and dump every 0.1) differ by several 0.01 (0.06 seen)
     assert abs(diff.mean()) < 0.002
     assert np.median(np.abs(diff)) < 0.002
-    assert np.max(np.abs(diff)) < 0.02
+    assert np.mean(np.abs(diff) < 0.005) >= 0.9
+    assert np.max(np.abs(diff)) < 0.1

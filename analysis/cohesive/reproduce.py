@@ -236,6 +236,17 @@ def comparisons(groups: dict[str, list[dict]], fits: dict, chute_cmp: dict | Non
                 f"bi-periodic law there {_pm(pred, pred_err)}",
                 abs(_f(w, "mu_star") - pred) <= max(3 * err, 0.03 * pred), "within 3 sigma or 3 %",
                 "fig4_walls_profiles.png"))
+    # --- homogeneity (section 5.1): no shear band up to eta = 85
+    measured = [r for r in shear if "localised" in r and r["localised"] not in (None, "")]
+    if measured:
+        loc = [r for r in measured if str(r["localised"]).lower() == "true"]
+        out.append(_check(
+            "homogeneous shear in the range explored", "homogeneous up to eta = 85",
+            (f"{len(loc)} of {len(measured)} runs localised: " + ", ".join(
+                f"{r['key']} (excess D {_f(r, 'localisation_D_excess'):.3f})" for r in loc))
+            if loc else f"none of {len(measured)} runs localised (largest excess D "
+                        f"{max(_f(r, 'localisation_D_excess') for r in measured):.3f})",
+            not loc, "excess D <= 0.1 in every run", ""))
     # --- chute (Figs. 8-10)
     for r in groups.get("chute", []):
         plug, bog = _f(r, "plug_thickness"), _f(r, "Bog")
