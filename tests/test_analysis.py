@@ -181,8 +181,14 @@ def test_read_thermo_of_the_deck_log(shear_run):
     tables = cio.read_thermo(shear_run / "log.lammps")
     assert len(tables) > 5
     last = tables[-1]
-    assert "v_mustar" in last and "v_nu" in last and "CPULeft" in last
+    assert "v_mustar" in last and "v_nu" in last and "v_remaining" in last
     assert np.all(np.diff(last["Step"]) > 0)
+    # the time left counts down the whole production, not the current block
+    # (each block is a run of its own): one block before the end, more is left
+    # at each line than at the same line of the last block, which ends at 0
+    prev, last_r = tables[-2]["v_remaining"][1:], last["v_remaining"][1:]
+    assert last_r[-1] == 0.0
+    assert np.all(prev[:len(last_r)] > last_r[:len(prev)])
     s = json.loads((shear_run / "summary.json").read_text())
     nu = np.concatenate([t["v_nu"] for t in tables[-3:]])
     assert abs(nu.mean() - s["nu"]) < 0.02
