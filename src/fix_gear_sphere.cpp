@@ -36,7 +36,7 @@ using namespace FixConst;
 /* ---------------------------------------------------------------------- */
 
 FixGearSphere::FixGearSphere(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), deriv(nullptr), primed(nullptr)
+    Fix(lmp, narg, arg), deriv(nullptr), primed(nullptr), unprimed(1)
 {
   // Gear's coefficients for the 4-value scheme of second-order equations
   corrector[0] = 1.0 / 6.0;
@@ -128,6 +128,7 @@ void FixGearSphere::setup(int /*vflag*/)
   const int *mask = atom->mask;
   for (int i = 0; i < atom->nlocal; i++)
     if ((mask[i] & groupbit) && !primed[i]) start_derivatives(i);
+  unprimed = 1;
 }
 
 // a = f/m, b = 0 and alpha = torque/I, beta = 0 from the current forces
@@ -147,31 +148,42 @@ void FixGearSphere::start_derivatives(int i)
 
 void FixGearSphere::initial_integrate(int /*vflag*/)
 {
-  double **x = atom->x;
-  double **v = atom->v;
-  double **omega = atom->omega;
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
   const double dt = update->dt;
   const double dt2 = 0.5 * dt * dt;
   const double dt3 = dt * dt * dt / 6.0;
 
+  // atoms new to this rank since the last step (created, read, or moved in
+  // unprimed) start from the complete setup forces
+  if (unprimed) {
+    for (int i = 0; i < nlocal; i++)
+      if ((mask[i] & groupbit) && !primed[i]) {
+        start_derivatives(i);
+        primed[i] = 1;
+      }
+    unprimed = 0;
+  }
+
+  // the per-atom arrays are contiguous: flat, unaliased pointers let the
+  // compiler vectorise the predictor
+  double *__restrict x = atom->x[0];
+  double *__restrict v = atom->v[0];
+  double *__restrict omega = atom->omega[0];
+  double *__restrict d = deriv[0];
+  const bool all = (groupbit == 1);    // group all: no mask test
+
   for (int i = 0; i < nlocal; i++) {
-    if (!(mask[i] & groupbit)) continue;
-    if (!primed[i]) {
-      // first step of this atom: start from the complete setup forces
-      start_derivatives(i);
-      primed[i] = 1;
-    }
-    double *d = deriv[i];
-    x[i][0] += v[i][0] * dt + d[AX] * dt2 + d[BX] * dt3;
-    x[i][1] += v[i][1] * dt + d[AY] * dt2 + d[BY] * dt3;
-    v[i][0] += d[AX] * dt + d[BX] * dt2;
-    v[i][1] += d[AY] * dt + d[BY] * dt2;
-    d[AX] += d[BX] * dt;
-    d[AY] += d[BY] * dt;
-    omega[i][2] += d[ALPHA] * dt + d[BETA] * dt2;
-    d[ALPHA] += d[BETA] * dt;
+    if (!all && !(mask[i] & groupbit)) continue;
+    double *__restrict di = d + NDERIV * i;
+    x[3 * i] += v[3 * i] * dt + di[AX] * dt2 + di[BX] * dt3;
+    x[3 * i + 1] += v[3 * i + 1] * dt + di[AY] * dt2 + di[BY] * dt3;
+    v[3 * i] += di[AX] * dt + di[BX] * dt2;
+    v[3 * i + 1] += di[AY] * dt + di[BY] * dt2;
+    di[AX] += di[BX] * dt;
+    di[AY] += di[BY] * dt;
+    omega[3 * i + 2] += di[ALPHA] * dt + di[BETA] * dt2;
+    di[ALPHA] += di[BETA] * dt;
   }
 }
 
@@ -179,15 +191,17 @@ void FixGearSphere::initial_integrate(int /*vflag*/)
 
 void FixGearSphere::final_integrate()
 {
-  double **x = atom->x;
-  double **v = atom->v;
-  double **f = atom->f;
-  double **omega = atom->omega;
-  double **torque = atom->torque;
-  const double *rmass = atom->rmass;
-  const double *radius = atom->radius;
+  const double *__restrict f = atom->f[0];
+  const double *__restrict torque = atom->torque[0];
+  double *__restrict x = atom->x[0];
+  double *__restrict v = atom->v[0];
+  double *__restrict omega = atom->omega[0];
+  double *__restrict d = deriv[0];
+  const double *__restrict rmass = atom->rmass;
+  const double *__restrict radius = atom->radius;
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
+  const bool all = (groupbit == 1);
   const double dt = update->dt;
   // e = f/m - a_p enters as c0 e dt^2/2, c1 e dt/2, c2 e, 3 c3 e/dt
   const double kx = corrector[0] * 0.5 * dt * dt;
@@ -196,23 +210,23 @@ void FixGearSphere::final_integrate()
   const double kb = 3.0 * corrector[3] / dt;
 
   for (int i = 0; i < nlocal; i++) {
-    if (!(mask[i] & groupbit)) continue;
-    double *d = deriv[i];
+    if (!all && !(mask[i] & groupbit)) continue;
+    double *__restrict di = d + NDERIV * i;
     const double minv = 1.0 / rmass[i];
-    const double ex = f[i][0] * minv - d[AX];
-    const double ey = f[i][1] * minv - d[AY];
-    x[i][0] += kx * ex;
-    x[i][1] += kx * ey;
-    v[i][0] += kv * ex;
-    v[i][1] += kv * ey;
-    d[AX] += ka * ex;
-    d[AY] += ka * ey;
-    d[BX] += kb * ex;
-    d[BY] += kb * ey;
-    const double ew = torque[i][2] / (0.5 * rmass[i] * radius[i] * radius[i]) - d[ALPHA];
-    omega[i][2] += kv * ew;
-    d[ALPHA] += ka * ew;
-    d[BETA] += kb * ew;
+    const double ex = f[3 * i] * minv - di[AX];
+    const double ey = f[3 * i + 1] * minv - di[AY];
+    x[3 * i] += kx * ex;
+    x[3 * i + 1] += kx * ey;
+    v[3 * i] += kv * ex;
+    v[3 * i + 1] += kv * ey;
+    di[AX] += ka * ex;
+    di[AY] += ka * ey;
+    di[BX] += kb * ex;
+    di[BY] += kb * ey;
+    const double ew = torque[3 * i + 2] / (0.5 * rmass[i] * radius[i] * radius[i]) - di[ALPHA];
+    omega[3 * i + 2] += kv * ew;
+    di[ALPHA] += ka * ew;
+    di[BETA] += kb * ew;
   }
 }
 
@@ -267,6 +281,7 @@ void FixGearSphere::set_arrays(int i)
 {
   for (int k = 0; k < NDERIV; k++) deriv[i][k] = 0.0;
   primed[i] = 0;
+  unprimed = 1;
 }
 
 int FixGearSphere::pack_exchange(int i, double *buf)
@@ -280,6 +295,7 @@ int FixGearSphere::unpack_exchange(int nlocal, double *buf)
 {
   for (int k = 0; k < NDERIV; k++) deriv[nlocal][k] = buf[k];
   primed[nlocal] = static_cast<int>(buf[NDERIV]);
+  if (!primed[nlocal]) unprimed = 1;
   return NDERIV + 1;
 }
 

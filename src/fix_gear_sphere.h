@@ -51,6 +51,7 @@ class FixGearSphere : public Fix {
   double corrector[4];    // c0..c3 of the Nordsieck corrector
   double **deriv;         // [nmax][NDERIV]: acceleration and its time derivative
   int *primed;            // 1 once an atom's derivatives hold the state of a step
+  int unprimed;           // an atom may have primed = 0: initial_integrate() looks
 
   void start_derivatives(int);
 };

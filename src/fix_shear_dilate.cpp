@@ -305,21 +305,27 @@ double FixShearDilate::current_height()
 double FixShearDilate::kinetic_pressure()
 {
   const int *mask = atom->mask;
-  double **x = atom->x;
-  double **v = atom->v;
+  const double *const x = atom->x[0];
+  const double *const v = atom->v[0];
+  const double *const rmass = atom->rmass;
+  const double *const mass = atom->mass;
+  const int *const type = atom->type;
+  const int nlocal = atom->nlocal;
+  const bool all = (groupbit == 1);
   const double ymid = domain->boxlo[1] + 0.5 * domain->yprd;
-  double local[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, global[5];
-  for (int i = 0; i < atom->nlocal; i++) {
-    if (!(mask[i] & groupbit)) continue;
-    const double m = atom->rmass ? atom->rmass[i] : atom->mass[atom->type[i]];
-    const double ux = v[i][0] - shear_rate * (x[i][1] - ymid);
-    const double uy = v[i][1];
-    local[0] += m;
-    local[1] += m * ux;
-    local[2] += m * uy;
-    local[3] += m * ux * ux;
-    local[4] += m * uy * uy;
+  double msum = 0.0, px = 0.0, py = 0.0, kxx = 0.0, kyy = 0.0, global[5];
+  for (int i = 0; i < nlocal; i++) {
+    if (!all && !(mask[i] & groupbit)) continue;
+    const double m = rmass ? rmass[i] : mass[type[i]];
+    const double ux = v[3 * i] - shear_rate * (x[3 * i + 1] - ymid);
+    const double uy = v[3 * i + 1];
+    msum += m;
+    px += m * ux;
+    py += m * uy;
+    kxx += m * ux * ux;
+    kyy += m * uy * uy;
   }
+  double local[5] = {msum, px, py, kxx, kyy};
   MPI_Allreduce(local, global, 5, MPI_DOUBLE, MPI_SUM, world);
   if (global[0] == 0.0) return 0.0;
   const double kin =
@@ -384,10 +390,14 @@ void FixShearDilate::update_biperiodic()
                Hnew, P0);
   const double ylo = domain->boxlo[1];
   const double scale = Hnew / Hold;
-  double **x = atom->x;
+  double *const x = atom->x[0];
   const int *mask = atom->mask;
-  for (int i = 0; i < atom->nlocal; i++)
-    if (mask[i] & groupbit) x[i][1] = ylo + (x[i][1] - ylo) * scale;
+  const int nlocal = atom->nlocal;
+  if (groupbit == 1)    // group all: a loop the compiler vectorises
+    for (int i = 0; i < nlocal; i++) x[3 * i + 1] = ylo + (x[3 * i + 1] - ylo) * scale;
+  else
+    for (int i = 0; i < nlocal; i++)
+      if (mask[i] & groupbit) x[3 * i + 1] = ylo + (x[3 * i + 1] - ylo) * scale;
   domain->boxhi[1] = ylo + Hnew;
 
   // the image cells move at V = gamma_dot H(t), exactly

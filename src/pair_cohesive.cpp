@@ -35,7 +35,8 @@ static const char HISTORY_FIX_ID[] = "COHESIVE_HISTORY";
 
 PairCohesive::PairCohesive(LAMMPS *lmp) :
     Pair(lmp), kn(nullptr), kt(nullptr), restitution(nullptr), mu(nullptr), nc(nullptr),
-    damp_coeff(nullptr), sqrt4knnc(nullptr), cohesion(nullptr), maxrad(nullptr), substep(1),
+    damp_coeff(nullptr), sqrt4knnc(nullptr), cohesion(nullptr), coeffs(nullptr), maxrad(nullptr),
+    substep(1),
     reported(0), fix_history(nullptr)
 {
   single_enable = 1;
@@ -68,6 +69,7 @@ PairCohesive::~PairCohesive()
     memory->destroy(damp_coeff);
     memory->destroy(sqrt4knnc);
     memory->destroy(cohesion);
+    delete[] coeffs;
     delete[] maxrad;
   }
 }
@@ -90,6 +92,8 @@ void PairCohesive::allocate()
   memory->create(damp_coeff, np1, np1, "pair:damp_coeff");
   memory->create(sqrt4knnc, np1, np1, "pair:sqrt4knnc");
   memory->create(cohesion, np1, np1, "pair:cohesion");
+  coeffs = new Coeffs[np1 * np1];
+  for (int k = 0; k < np1 * np1; k++) coeffs[k] = Coeffs{0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, 0};
   maxrad = new double[np1];
   for (int i = 0; i < np1; i++) maxrad[i] = 0.0;
 }
@@ -110,22 +114,6 @@ inline double PairCohesive::normal_cohesion(int itype, int jtype, double h) cons
   }
 }
 
-/* ----------------------------------------------------------------------
-   mean of N_a over an overlap growing linearly from 0 to hend
-------------------------------------------------------------------------- */
-
-inline double PairCohesive::mean_cohesion(int itype, int jtype, double hend) const
-{
-  switch (cohesion[itype][jtype]) {
-    case COHESION_SQRT:
-      return 0.0 - (2.0 / 3.0) * sqrt4knnc[itype][jtype] * sqrt(hend);
-    case COHESION_DMT:
-      return 0.0 - nc[itype][jtype];
-    default:
-      return 0.0;
-  }
-}
-
 /* ---------------------------------------------------------------------- */
 
 void PairCohesive::compute(int eflag, int vflag)
@@ -135,24 +123,51 @@ void PairCohesive::compute(int eflag, int vflag)
   force_box[1] = domain->yprd;
   force_box[2] = domain->triclinic ? domain->xy : 0.0;
 
-  double **x = atom->x;
-  double **v = atom->v;
-  double **f = atom->f;
-  double **omega = atom->omega;
-  double **torque = atom->torque;
+  // a run continued without setup (run ... pre no) has not unfolded the
+  // partner lists since the last post_run: they must be folded again there
+  if (update->setupflag == 0) fix_history->slots_changed();
+
+  // the common step needs at most the global virial (pressure control): it
+  // is summed in the loop; energy and per-atom tallies go through Pair's
+  // tally functions
+  const bool tally = eflag || vflag_atom || cvflag_atom;
+  if (force->newton_pair) {
+    if (tally)
+      eval<1, 1>();
+    else
+      eval<1, 0>();
+  } else {
+    if (tally)
+      eval<0, 1>();
+    else
+      eval<0, 0>();
+  }
+}
+
+/* ----------------------------------------------------------------------
+   the contact loop.  NEWTON: newton_pair on; TALLY: energy or per-atom
+   virial wanted (ev_tally, v_tally_tensor), else the global virial only
+------------------------------------------------------------------------- */
+
+template <int NEWTON, int TALLY> void PairCohesive::eval()
+{
+  // atom arrays are contiguous: flat pointers let the compiler keep them in registers
+  const double *const x = atom->x[0];
+  const double *const v = atom->v[0];
+  double *const f = atom->f[0];
+  const double *const omega = atom->omega[0];
+  double *const torque = atom->torque[0];
   const double *const radius = atom->radius;
   const double *const rmass = atom->rmass;
   const int *const type = atom->type;
   const int nlocal = atom->nlocal;
-  const int newton_pair = force->newton_pair;
+  const int ntp = atom->ntypes + 1;
+  const int eflag = eflag_either;
+  const bool virial_sum = (vflag_global != 0);
   const double dt = update->dt;
   const double now = (double) update->ntimestep;
   // the setup force evaluation repeats the last one: history must not advance
   const bool advance = (update->setupflag == 0);
-
-  // a run continued without setup (run ... pre no) has not unfolded the
-  // partner lists since the last post_run: they must be folded again there
-  if (advance) fix_history->slots_changed();
 
   const int inum = list->inum;
   const int *const ilist = list->ilist;
@@ -162,23 +177,36 @@ void PairCohesive::compute(int eflag, int vflag)
   // dissipated energy of this step; a pair with a ghost atom is computed on
   // both ranks with newton off, each takes half
   double diss_viscous = 0.0, diss_friction = 0.0, diss_release = 0.0;
+  double vxx = 0.0, vyy = 0.0, vxy = 0.0;
 
   // sub-step contact time: pairs that are apart now may touch during
   // [t - dt/2, t + dt/2] only if their gap is below (fastest speed) * dt
   double reach = 0.0;
   if (substep) {
-    double vmax2 = 0.0;
+    // four independent maxima: one chain of maxsd would cost its latency per atom
+    double m[4] = {0.0, 0.0, 0.0, 0.0};
     const int nall = nlocal + atom->nghost;
-    for (int k = 0; k < nall; k++) vmax2 = MAX(vmax2, v[k][0] * v[k][0] + v[k][1] * v[k][1]);
-    reach = sqrt(vmax2) * dt;
+    int k = 0;
+    for (; k + 3 < nall; k += 4)
+      for (int l = 0; l < 4; l++) {
+        const double *vk = v + 3 * (k + l);
+        const double s2 = vk[0] * vk[0] + vk[1] * vk[1];
+        m[l] = (s2 > m[l]) ? s2 : m[l];
+      }
+    for (; k < nall; k++) m[0] = MAX(m[0], v[3 * k] * v[3 * k] + v[3 * k + 1] * v[3 * k + 1]);
+    reach = sqrt(MAX(MAX(m[0], m[1]), MAX(m[2], m[3]))) * dt;
   }
+  const double halfdt = 0.5 * dt;
 
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
-    const double xi = x[i][0], yi = x[i][1];
+    const double xi = x[3 * i], yi = x[3 * i + 1];
+    const double vxi = v[3 * i], vyi = v[3 * i + 1];
     const double radi = radius[i];
+    const double wri = radi * omega[3 * i + 2];
     const double mi = rmass[i];
     const int itype = type[i];
+    const Coeffs *const crow = coeffs + itype * ntp;
     const int *const jlist = firstneigh[i];
     const int jnum = numneigh[i];
     double *hist = fix_history->slots(i);
@@ -186,20 +214,21 @@ void PairCohesive::compute(int eflag, int vflag)
 
     for (int jj = 0; jj < jnum; jj++, hist += NHISTORY) {
       const int j = jlist[jj] & NEIGHMASK;
-      const double delx = xi - x[j][0];
-      const double dely = yi - x[j][1];
+      const double delx = xi - x[3 * j];
+      const double dely = yi - x[3 * j + 1];
       const double rsq = delx * delx + dely * dely;
       const double radj = radius[j];
       const double radsum = radi + radj;
       const bool touching = rsq < radsum * radsum;
+      const Coeffs &c = crow[type[j]];
+      const double share = (NEWTON || j < nlocal) ? 1.0 : 0.5;
 
       if (!touching) {
         // the contact opens: delta_e vanishes (section 3.2), with the energy of the
         // spring.  Not in a setup evaluation: with a predictor-corrector the setup
         // sees the corrected state, the history belongs to the predicted one
         if (advance && hist[HIST_BIRTH] >= 0.0) {
-          const double share = (newton_pair || j < nlocal) ? 1.0 : 0.5;
-          diss_release += share * 0.5 * kt[type[i]][type[j]] * hist[HIST_DELTA] * hist[HIST_DELTA];
+          diss_release += share * 0.5 * c.kt * hist[HIST_DELTA] * hist[HIST_DELTA];
           hist[HIST_DELTA] = 0.0;
           hist[HIST_BIRTH] = -1.0;
           hist[HIST_SLIDING] = 0.0;
@@ -210,7 +239,6 @@ void PairCohesive::compute(int eflag, int vflag)
       if (rsq == 0.0)
         error->one(FLERR, "Pair style cohesive: atoms {} and {} are at the same position",
                    atom->tag[i], atom->tag[j]);
-      const int jtype = type[j];
       const double r = sqrt(rsq);
       const double rinv = 1.0 / r;
       const double h = radsum - r;
@@ -220,44 +248,61 @@ void PairCohesive::compute(int eflag, int vflag)
       const double tx = -ny, ty = nx;
 
       // relative velocity at the contact: V_ij = v_i - v_j + (r_i w_i + r_j w_j) t_ij
-      const double dvx = v[i][0] - v[j][0];
-      const double dvy = v[i][1] - v[j][1];
+      const double dvx = vxi - v[3 * j];
+      const double dvy = vyi - v[3 * j + 1];
       const double vn = nx * dvx + ny * dvy;    // dh/dt
 
       // fraction phi of the step [t - dt/2, t + dt/2] in contact, from
       // h(t + s) = h + vn s: 1 except in the steps where a contact begins or
       // ends.  Weighting the force of those steps by phi removes the O(dt)
-      // error that the jump of the viscous force at h = 0 causes
+      // error that the jump of the viscous force at h = 0 causes.  A contact
+      // deeper than |vn| dt/2 stays closed over the whole step (phi = 1)
       double phi = touching ? 1.0 : 0.0;
-      if (substep && vn != 0.0) phi = MIN(1.0, MAX(0.0, 0.5 + h / (fabs(vn) * dt)));
+      if (substep && vn != 0.0 && !(touching && h >= fabs(vn) * halfdt))
+        phi = MIN(1.0, MAX(0.0, 0.5 + h / (fabs(vn) * dt)));
       if (phi <= 0.0) continue;
 
-      const double knij = kn[itype][jtype];
-      const double mj = rmass[j];
-      const double mij = mi * mj / (mi + mj);
-      const double Nv = damp_coeff[itype][jtype] * sqrt(mij * knij) * vn;
-      const double share = (newton_pair || j < nlocal) ? 1.0 : 0.5;
+      // viscous force N_v = zeta_ij dh/dt, zeta_ij = damp sqrt(m_ij k_n) (section 3.2):
+      // a live contact keeps zeta_ij in its history (one division and one square
+      // root less per contact and step); the setup evaluation recomputes it, so
+      // that masses changed between runs are taken
+      double zeta;
+      if (touching && hist[HIST_BIRTH] >= 0.0 && advance)
+        zeta = hist[HIST_DAMPING];
+      else {
+        const double mj = rmass[j];
+        const double mij = mi * mj / (mi + mj);
+        zeta = c.damp * sqrt(mij * c.kn);
+        if (touching) hist[HIST_DAMPING] = zeta;
+      }
+      const double Nv = zeta * vn;
 
       // elastic and cohesive parts: at h in a full step; in a step where the
       // contact begins or ends, their mean over the time in contact, during
       // which h grows linearly from 0 to h_end = |vn| phi dt
-      double Ne, Na;
+      double Ne, Na = 0.0;
       if (phi < 1.0) {
         const double hend = fabs(vn) * phi * dt;
-        Ne = 0.5 * knij * hend;
-        Na = mean_cohesion(itype, jtype, hend);
+        Ne = 0.5 * c.kn * hend;
+        if (c.force_law == COHESION_SQRT)
+          Na = 0.0 - (2.0 / 3.0) * c.sqrt4knnc * sqrt(hend);
+        else if (c.force_law == COHESION_DMT)
+          Na = 0.0 - c.nc;
       } else {
-        Ne = knij * h;
-        Na = normal_cohesion(itype, jtype, h);
+        Ne = c.kn * h;
+        if (c.force_law == COHESION_SQRT)    // eq. (3.1)
+          Na = 0.0 - c.sqrt4knnc * sqrt(h);
+        else if (c.force_law == COHESION_DMT)
+          Na = 0.0 - c.nc;
       }
 
-      double N, T = 0.0, delta = 0.0, evdwl = 0.0;
+      double N, T = 0.0, delta = 0.0;
       if (!touching) {
         // apart at mid-step but in contact over the fraction phi of the step
         N = phi * (Ne + Nv + Na);
         if (advance) diss_viscous += share * phi * Nv * vn * dt;
       } else {
-        const double vt = tx * dvx + ty * dvy + radi * omega[i][2] + radj * omega[j][2];
+        const double vt = tx * dvx + ty * dvy + wri + radj * omega[3 * j + 2];
 
         // tangential spring, Coulomb bound by the elastic part only, eqs. (3.2)-(3.3);
         // a contact seen first in a setup evaluation is born then, with delta = 0
@@ -266,16 +311,15 @@ void PairCohesive::compute(int eflag, int vflag)
           hist[HIST_BIRTH] = now;
           hist[HIST_DELTA] = 0.0;
         }
-        const double ktij = kt[itype][jtype];
         delta = hist[HIST_DELTA];
         if (advance) delta += phi * vt * dt;
-        T = ktij * delta;
-        const double Tmax = mu[itype][jtype] * Ne;
+        T = c.kt * delta;
+        const double Tmax = c.mu * Ne;
         int sliding = 0;
         double slip = 0.0;
         if (fabs(T) > Tmax) {
           T = copysign(Tmax, T);
-          const double clamped = (ktij > 0.0) ? T / ktij : 0.0;
+          const double clamped = (c.kt > 0.0) ? T / c.kt : 0.0;
           slip = delta - clamped;
           delta = clamped;
           sliding = 1;
@@ -290,13 +334,6 @@ void PairCohesive::compute(int eflag, int vflag)
         }
         N = phi * (Ne + Nv + Na);
         T *= phi;
-        if (eflag) {
-          evdwl = 0.5 * knij * h * h + 0.5 * ktij * delta * delta;
-          if (cohesion[itype][jtype] == COHESION_SQRT)
-            evdwl -= (2.0 / 3.0) * sqrt4knnc[itype][jtype] * h * sqrt(h);
-          else if (cohesion[itype][jtype] == COHESION_DMT)
-            evdwl -= nc[itype][jtype] * h;
-        }
       }
 
       // force exerted by i on j: F_ij = N n_ij + T t_ij; contact torques -r T
@@ -305,24 +342,45 @@ void PairCohesive::compute(int eflag, int vflag)
       fxi -= fx;
       fyi -= fy;
       ti -= radi * T;
-      if (newton_pair || j < nlocal) {
-        f[j][0] += fx;
-        f[j][1] += fy;
-        torque[j][2] -= radj * T;
+      if (NEWTON || j < nlocal) {
+        f[3 * j] += fx;
+        f[3 * j + 1] += fy;
+        torque[3 * j + 2] -= radj * T;
       }
 
-      if (eflag) ev_tally(i, j, nlocal, newton_pair, evdwl, 0.0, 0.0, 0.0, 0.0, 0.0);
-      if (vflag_either) {
-        // contact stress of eq. (5.1): Sym(F_ij (x) r_ij), with the force on i
-        // (-fx, -fy) and del = r_i - r_j; the tangential force makes the
-        // plain product asymmetric, the paper takes its symmetric part
-        v_tally_tensor(i, j, nlocal, newton_pair, -delx * fx, -dely * fy, 0.0,
-                       -0.5 * (delx * fy + dely * fx), 0.0, 0.0);
+      // contact stress of eq. (5.1): Sym(F_ij (x) r_ij), with the force on i
+      // (-fx, -fy) and del = r_i - r_j; the tangential force makes the
+      // plain product asymmetric, the paper takes its symmetric part
+      if (TALLY) {
+        if (eflag) {
+          double evdwl = 0.0;
+          if (touching) {
+            evdwl = 0.5 * c.kn * h * h + 0.5 * c.kt * delta * delta;
+            if (c.law == COHESION_SQRT)
+              evdwl -= (2.0 / 3.0) * c.sqrt4knnc * h * sqrt(h);
+            else if (c.law == COHESION_DMT)
+              evdwl -= c.nc * h;
+          }
+          ev_tally(i, j, nlocal, NEWTON, evdwl, 0.0, 0.0, 0.0, 0.0, 0.0);
+        }
+        if (vflag_either)
+          v_tally_tensor(i, j, nlocal, NEWTON, -delx * fx, -dely * fy, 0.0,
+                         -0.5 * (delx * fy + dely * fx), 0.0, 0.0);
+      } else if (virial_sum) {
+        // as v_tally_tensor: with newton off a pair with a ghost counts half here
+        vxx -= share * delx * fx;
+        vyy -= share * dely * fy;
+        vxy -= share * 0.5 * (delx * fy + dely * fx);
       }
     }
-    f[i][0] += fxi;
-    f[i][1] += fyi;
-    torque[i][2] += ti;
+    f[3 * i] += fxi;
+    f[3 * i + 1] += fyi;
+    torque[3 * i + 2] += ti;
+  }
+  if (!TALLY && virial_sum) {
+    virial[0] += vxx;
+    virial[1] += vyy;
+    virial[3] += vxy;
   }
   pvector[DISS_VISCOUS] += diss_viscous;
   pvector[DISS_FRICTION] += diss_friction;
@@ -520,6 +578,19 @@ double PairCohesive::init_one(int i, int j)
   damp_coeff[j][i] = damp_coeff[i][j];
   sqrt4knnc[j][i] = sqrt4knnc[i][j];
   cohesion[j][i] = cohesion[i][j];
+
+  const int np1 = atom->ntypes + 1;
+  Coeffs c;
+  c.kn = kn[i][j];
+  c.kt = kt[i][j];
+  c.mu = mu[i][j];
+  c.damp = damp_coeff[i][j];
+  c.sqrt4knnc = sqrt4knnc[i][j];
+  c.nc = nc[i][j];
+  c.law = cohesion[i][j];
+  // with N_c = 0 both laws give N_a = +0 exactly: skipping them changes no bit
+  c.force_law = (nc[i][j] == 0.0) ? (int) COHESION_NONE : cohesion[i][j];
+  coeffs[i * np1 + j] = coeffs[j * np1 + i] = c;
 
   // no interaction beyond contact (range D = 0); the skin is added by the neighbor lists
   double cut = maxrad[i] + maxrad[j];

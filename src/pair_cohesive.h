@@ -31,8 +31,10 @@ class PairCohesive : public Pair {
   // energy lost when a contact opens
   enum { DISS_VISCOUS = 0, DISS_FRICTION = 1, DISS_RELEASE = 2, NDISSIPATION = 3 };
 
-  // per-contact history values, in this order
-  enum { HIST_DELTA = 0, HIST_BIRTH = 1, HIST_SLIDING = 2, NHISTORY = 3 };
+  // per-contact history values, in this order; HIST_DAMPING caches the
+  // damping coefficient zeta_ij of the contact (masses are fixed in a run),
+  // set at birth and again in every setup force evaluation
+  enum { HIST_DELTA = 0, HIST_BIRTH = 1, HIST_SLIDING = 2, HIST_DAMPING = 3, NHISTORY = 4 };
 
   // all parts of one contact, as used by single() and compute contact/local
   struct ContactForces {
@@ -77,14 +79,22 @@ class PairCohesive : public Pair {
   double **sqrt4knnc;     // sqrt(4 k_n N_c) of eq. (3.1)
   int **cohesion;
 
+  // the coefficients of one type pair, side by side for the contact loop
+  struct Coeffs {
+    double kn, kt, mu, damp, sqrt4knnc, nc;
+    int law;          // cohesion law of the energy
+    int force_law;    // of the force: COHESION_NONE where N_c = 0 (no sqrt for a zero)
+  };
+  Coeffs *coeffs;    // [(ntypes + 1) * (ntypes + 1)], set by init_one()
+
   double *maxrad;    // largest radius of each type, for the neighbor cutoff
   int substep;       // weight the force of the steps where a contact begins or ends
   int reported;      // version line printed
   class FixCohesiveHistory *fix_history;
 
   void allocate();
+  template <int NEWTON, int TALLY> void eval();
   double normal_cohesion(int itype, int jtype, double h) const;
-  double mean_cohesion(int itype, int jtype, double hend) const;
 };
 
 }    // namespace LAMMPS_NS
