@@ -21,26 +21,113 @@ peers' damping force is m_eff gamma_n v_n, so e = 0.1 exactly only for equal
 mean disks; pair cohesive uses the m_ij of each contact).  The peers' Coulomb
 limit uses the total normal force, ours the elastic part (eq. 3.2).
 
-Measured: ``warmup`` steps, then ``steps`` steps whose ``Loop time`` gives
-atom-steps/s = atoms * steps / loop time and the wall time per unit strain
-= loop time/(steps dt gdot); the best of ``repeats`` runs (other jobs on the
-machine only ever slow a run down); on each rank count of ``--np``.
+Part ``throughput``: ``warmup`` steps, then ``steps`` steps whose ``Loop
+time`` gives atom-steps/s = atoms * steps / loop time and the wall time per
+unit strain = loop time/(steps dt gdot); the best of ``repeats`` runs (other
+jobs on the machine only ever slow a run down); on each rank count of
+``--np``.
+
+Part ``tts`` (time to solution): one paper-fidelity point (n = 800,
+h0 = 1e-5, I = 0.1, steady state plus a production strain of 10) by the
+whole shear deck inputs/shear.in, from the random gas to summary.json, as
+one process on one rank: ours (route project, the deck's defaults), the
+peer (``-var route lammps``: gran/hooke/history + nve/sphere +
+deform/pressure in the same deck, with the same closing, steady-state
+detector and output, which favours the peer), and ours at the larger time
+step that chart 1 finds as accurate (``fast_dtfactor``).  Reported: the
+wall time of the process, its split into closing + transient and
+production, mu* and nu with their errors; the best of ``tts_repeats``.
 """
 
 from __future__ import annotations
 
-from .common import Context, fmt, md_table, plain_log_ticks, pyplot, savefig, write_json
+import json
+
+from .common import Context, fmt, fmt_pm, md_table, plain_log_ticks, pyplot, savefig, shear_cost, write_json
 
 QUICK = {"n0": 800, "reps": [1, 2], "h0": 1e-3, "I": 0.1, "warmup": 100, "steps": 600, "repeats": 2,
-         "routes": ["project", "hooke", "granular"], "prep_strain": 0.5, "dtfactor": 50}
+         "routes": ["project", "hooke", "granular"], "prep_strain": 0.5, "dtfactor": 50,
+         "tts": {"n": 200, "h0": 1e-3, "I": 0.1, "strain": 1, "block": 0.5, "fast_dtfactor": 20,
+                 "repeats": 1}}
 FULL = {"n0": 800, "reps": [1, 2, 4, 8], "h0": 1e-5, "I": 0.1, "warmup": 500, "steps": 5000, "repeats": 3,
-        "routes": ["project", "hooke", "granular"], "prep_strain": 2.0, "dtfactor": 50}
+        "routes": ["project", "hooke", "granular"], "prep_strain": 2.0, "dtfactor": 50,
+        "tts": {"n": 800, "h0": 1e-5, "I": 0.1, "strain": 10, "block": 1.0, "fast_dtfactor": 20,
+                "repeats": 2}}
 LABELS = {"project": "ours: cohesive + gear/sphere + shear/dilate",
           "hooke": "peer: gran/hooke/history + nve/sphere + deform/pressure",
           "granular": "peer: granular hooke + nve/sphere + deform/pressure"}
 
 
 def run(ctx: Context, p: dict, parts=None) -> dict:
+    parts = {"throughput", "tts"} if not parts else set(parts)
+    result = {"params": p, "nps": ctx.nps, "mode": "quick" if ctx.quick else "full"}
+    if "throughput" in parts:
+        result.update(run_throughput(ctx, p))
+    if "tts" in parts:
+        result["tts"] = run_tts(ctx, p["tts"])
+    # a run of one part keeps the other part of an earlier run in the same mode
+    try:
+        old = json.loads((ctx.out / "peer.json").read_text())
+    except (OSError, json.JSONDecodeError):
+        old = {}
+    if old.get("mode") == result["mode"]:
+        if "throughput" not in parts:
+            for key in ("runs", "ratios", "figures", "prepare_summary"):
+                if key in old:
+                    result[key] = old[key]
+        if "tts" not in parts and old.get("tts"):
+            result["tts"] = old["tts"]
+    write_json(ctx.out / "peer.json", result)
+    return result
+
+
+def run_tts(ctx: Context, p: dict) -> dict:
+    """Time to solution of one point by the whole shear deck, ours against the peer."""
+    variants = [("ours", {"route": "project"}),
+                ("peer", {"route": "lammps"}),
+                (f"ours, dt = tau_c/{p['fast_dtfactor']}", {"route": "project", "dtfactor": p["fast_dtfactor"]})]
+    cases = [(label, var, k) for k in range(p["repeats"]) for label, var in variants]
+
+    def one(case):
+        label, var, k = case
+        key = label.split(",")[0] + ("_fast" if "dtfactor" in var else "")
+        run_ = ctx.shear(f"tts/{key}_r{k}", n=p["n"], h0=p["h0"], I=p["I"], strain=p["strain"],
+                         block=p["block"], **var)
+        summ = run_.summary() or {}
+        res = {"label": label, "vars": var, "repeat": k, "ok": bool(run_.ok and summ), "wall": run_.wall,
+               "failure": run_.failure}
+        if res["ok"]:
+            cost = shear_cost(run_)
+            res.update({q: summ.get(q) for q in ("mu_star", "mu_star_err", "nu", "nu_err", "time_to_steady",
+                                                  "steady_detected", "steps", "production_steps", "timestep")})
+            res.update(loop_total=cost["loop_total"], production_loop=cost["production_loop"],
+                       wall_per_strain=cost["wall_per_strain"], strain_total=cost.get("strain_total"))
+        ctx.write(f"  tts {label:24s} run {k}: " + (
+            f"{res['wall']:.1f} s (production {fmt(res['production_loop'], '.1f')} s, "
+            f"strain {fmt(res['strain_total'], '.1f')} in all), mu* = {fmt_pm(res['mu_star'], res['mu_star_err'])}"
+            f", nu = {fmt_pm(res['nu'], res['nu_err'])}" if res["ok"] else f"FAILED: {res['failure']}"))
+        return res
+
+    jobs, ctx.jobs = ctx.jobs, 1          # timings one at a time
+    try:
+        runs = ctx.map(one, cases, "chart peer: time to solution")
+    finally:
+        ctx.jobs = jobs
+    best = {}
+    for r in runs:
+        if r["ok"] and (r["label"] not in best or r["wall"] < best[r["label"]]["wall"]):
+            best[r["label"]] = r
+    peer = best.get("peer")
+    ratios = {}
+    for label, r in best.items():
+        if peer and label != "peer":
+            ratios[label] = peer["wall"] / r["wall"]
+            ctx.write(f"  time to solution: peer/({label}) = {ratios[label]:.2f} "
+                      f"({peer['wall']:.1f} s / {r['wall']:.1f} s)")
+    return {"params": p, "runs": runs, "best": best, "peer_over": ratios}
+
+
+def run_throughput(ctx: Context, p: dict) -> dict:
     st = ctx.prepare(p["n0"], p["h0"], 0.0, p["I"], strain=p["prep_strain"])
     ctx.write(f"  peer: prepared n={p['n0']} h0={p['h0']:g} "
               f"({'ok' if st['ok'] else 'FAILED: ' + st['failure']}, {st['wall']:.1f} s)")
@@ -114,10 +201,7 @@ def run(ctx: Context, p: dict, parts=None) -> dict:
                     ratios.append({"n": ours["n"], "np": np_, "peer": peer, "ratio": ratio})
                     ctx.write(f"  n={ours['n']:<6d} np={np_}: ours/{peer} atom-steps/s = {ratio:.2f}")
     fig = plot(ctx, runs, ratios, p)
-    result = {"params": p, "nps": ctx.nps, "runs": runs, "ratios": ratios, "figures": [fig.name],
-              "prepare_summary": st.get("summary", {})}
-    write_json(ctx.out / "peer.json", result)
-    return result
+    return {"runs": runs, "ratios": ratios, "figures": [fig.name], "prepare_summary": st.get("summary", {})}
 
 
 def plot(ctx: Context, runs: list[dict], ratios: list[dict], p: dict):
@@ -155,7 +239,7 @@ def plot(ctx: Context, runs: list[dict], ratios: list[dict], p: dict):
 
 def summary_md(res: dict) -> str:
     rows = []
-    for r in sorted(res["runs"], key=lambda r: (r["n"], r["np"], r["route"])):
+    for r in sorted(res.get("runs", []), key=lambda r: (r["n"], r["np"], r["route"])):
         rows.append([str(r["n"]), str(r["np"]), r["route"],
                      f"{r['atom_steps_per_s']:.3e}" if r.get("ok") else "failed",
                      fmt(r.get("wall_per_strain"), ".3g")])
@@ -165,4 +249,17 @@ def summary_md(res: dict) -> str:
         out += [md_table(["n", "ranks", "peer", "ours/peer"],
                          [[str(r["n"]), str(r["np"]), r["peer"], f"{r['ratio']:.2f}"]
                           for r in res["ratios"]]), ""]
+    tts = res.get("tts")
+    if tts:
+        tp = tts["params"]
+        rows = []
+        for label, r in tts["best"].items():
+            rows.append([label, fmt(r["wall"], ".1f"), fmt(r["wall"] - r["production_loop"], ".1f"),
+                         fmt(r["production_loop"], ".1f"), fmt(r.get("strain_total"), ".1f"),
+                         fmt_pm(r["mu_star"], r["mu_star_err"]), fmt_pm(r["nu"], r["nu_err"]),
+                         fmt(tts["peer_over"].get(label), ".2f")])
+        out += [f"Time to solution: the shear deck, n = {tp['n']}, h0 = {tp['h0']:g}, I = {tp['I']:g}, "
+                f"steady state + strain {tp['strain']:g}, one rank, best of {tp['repeats']}:", "",
+                md_table(["variant", "wall s", "closing + transient s", "production s", "strain in all",
+                          "μ*", "ν", "peer / this"], rows), ""]
     return "\n".join(out)

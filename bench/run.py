@@ -46,11 +46,11 @@ CHARTS = {
     "h0": (chart_h0, []),
     "size": (chart_size, []),
     "stability": (chart_stability, ["map", "gp", "localisation"]),
-    "peer": (chart_peer, []),
+    "peer": (chart_peer, ["throughput", "tts"]),
 }
 ALIASES = {"collision": "dt.collision", "gp": "stability.gp", "localisation": "stability.localisation",
            "localization": "stability.localisation", "stability.localization": "stability.localisation",
-           "throughput": "peer"}
+           "throughput": "peer.throughput", "tts": "peer.tts"}
 PART_NAMES = {"stability": {"map": "stability"}}     # selection name -> chart's own part name
 
 

@@ -2,8 +2,9 @@
 """The benchmark driver (bench/run.py) in quick mode on a subset of its charts.
 
 Runs ``bench/run.py --quick --only dt.collision,size,stability.gp,peer --np 1``
-(about 20 s of one free core: a dozen collision runs, four small shear-deck
-runs, two prepared states, six continued runs) and checks that the charts,
+(about 40 s of one free core: a dozen collision runs, four small shear-deck
+runs, two prepared states, six continued runs, three whole shear decks for
+the time to solution) and checks that the charts,
 the JSON results and summary.md are written and that the numbers are
 finite.  Nothing is asserted on timings: only that they are positive numbers.
 """
@@ -109,3 +110,20 @@ def test_peer_numbers(bench_out):
         assert finite(r["wall_per_strain"]) and r["wall_per_strain"] > 0
         assert finite(r["P_last"])
     assert res["ratios"] and all(finite(x["ratio"]) and x["ratio"] > 0 for x in res["ratios"])
+
+
+def test_time_to_solution_numbers(bench_out):
+    """Part tts of the peer chart: the whole shear deck by both routes, finite numbers."""
+    out, stdout = bench_out
+    tts = json.loads((out / "peer.json").read_text())["tts"]
+    assert {"ours", "peer"} <= set(tts["best"]), tts["best"].keys()
+    for r in tts["runs"]:
+        assert r["ok"], r
+        assert finite(r["wall"]) and r["wall"] > 0
+        assert 0 < r["production_loop"] < r["wall"]
+        assert finite(r["mu_star"]) and finite(r["nu"]) and 0.5 < r["nu"] < 0.9
+    fast = next(r for r in tts["runs"] if "dtfactor" in r["vars"])
+    assert abs(fast["timestep"] * fast["vars"]["dtfactor"]
+               - tts["best"]["ours"]["timestep"] * 50) < 1e-12, "fast variant must only change dt"
+    assert all(finite(x) and x > 0 for x in tts["peer_over"].values())
+    assert "time to solution: peer/" in stdout
