@@ -42,6 +42,9 @@ production, mu* and nu with their errors; the best of ``tts_repeats``.
 from __future__ import annotations
 
 import json
+import math
+
+import numpy as np
 
 from .common import Context, fmt, fmt_pm, md_table, plain_log_ticks, pyplot, savefig, shear_cost, write_json
 
@@ -49,7 +52,8 @@ QUICK = {"n0": 800, "reps": [1, 2], "h0": 1e-3, "I": 0.1, "warmup": 100, "steps"
          "routes": ["project", "hooke", "granular"], "prep_strain": 0.5, "dtfactor": 50,
          "tts": {"n": 200, "h0": 1e-3, "I": 0.1, "strain": 1, "block": 0.5, "fast_dtfactor": 20,
                  "repeats": 1}}
-FULL = {"n0": 800, "reps": [1, 2, 4, 8], "h0": 1e-5, "I": 0.1, "warmup": 500, "steps": 5000, "repeats": 3,
+FULL = {"n0": 800, "reps": [1, 2, 4, 8], "h0": 1e-5, "I": 0.1, "warmup": 500, "steps": 5000, "repeats": 5,
+        "min_atom_steps": 3.2e7,
         "routes": ["project", "hooke", "granular"], "prep_strain": 2.0, "dtfactor": 50,
         "tts": {"n": 800, "h0": 1e-5, "I": 0.1, "strain": 10, "block": 1.0, "fast_dtfactor": 20,
                 "repeats": 2}}
@@ -72,7 +76,7 @@ def run(ctx: Context, p: dict, parts=None) -> dict:
         old = {}
     if old.get("mode") == result["mode"]:
         if "throughput" not in parts:
-            for key in ("runs", "ratios", "figures", "prepare_summary"):
+            for key in ("runs", "ratios", "scaling", "figures", "prepare_summary"):
                 if key in old:
                     result[key] = old[key]
         if "tts" not in parts and old.get("tts"):
@@ -131,14 +135,22 @@ def run_throughput(ctx: Context, p: dict) -> dict:
     st = ctx.prepare(p["n0"], p["h0"], 0.0, p["I"], strain=p["prep_strain"])
     ctx.write(f"  peer: prepared n={p['n0']} h0={p['h0']:g} "
               f"({'ok' if st['ok'] else 'FAILED: ' + st['failure']}, {st['wall']:.1f} s)")
-    cases = [(rep, np_, route) for rep in p["reps"] for np_ in ctx.nps for route in p["routes"]]
+    # one case per (n, ranks): the routes run in turn, repeat after repeat
+    # (A B C A B C ...), so that a slow phase of the machine hits all of them;
+    # the ratio is the median of the ratios of the same repeat
+    cases = [(rep, np_) for rep in p["reps"] for np_ in ctx.nps]
+
+    def steps_for(n):
+        # at least min_atom_steps per measured run: short runs are all timer noise
+        return max(p["steps"], int(math.ceil(p.get("min_atom_steps", 0) / n / 100.0)) * 100)
 
     def measure(rep, np_, route, k):
         n = p["n0"] * rep * rep
+        steps = steps_for(n)
         run_ = ctx.cont(f"peer/{route}_n{n}_np{np_}_r{k}", st["data"], np_=np_, route=route,
                         integrator="gear", h0=p["h0"], eta=0, I=p["I"], dtfactor=p["dtfactor"],
-                        rep=rep, warmup=p["warmup"], steps=p["steps"],
-                        thevery=max(1, p["steps"] // 4))
+                        rep=rep, warmup=p["warmup"], steps=steps,
+                        thevery=max(1, steps // 4))
         loops = run_.loops
         bench = [l for l in run_.stdout.splitlines() if l.startswith("BENCH ")]
         if not (run_.ok and loops and bench):
@@ -150,7 +162,8 @@ def run_throughput(ctx: Context, p: dict) -> dict:
         m = {"ok": True, "atoms": last["atoms"], "steps": last["steps"], "loop": last["time"],
              "procs": last["procs"], "dt": dt,
              "atom_steps_per_s": last["atoms"] * last["steps"] / last["time"],
-             "wall_per_strain": last["time"] / (last["steps"] * dt * p["I"]), "wall": run_.wall}
+             "wall_per_strain": last["time"] / (last["steps"] * dt * p["I"]), "wall": run_.wall,
+             "sections": last.get("sections", {})}
         th = run_.thermo
         if th:
             m["P_last"] = float(th[-1]["v_Pcell"][-1])
@@ -158,32 +171,47 @@ def run_throughput(ctx: Context, p: dict) -> dict:
         return m
 
     def one(case):
-        rep, np_, route = case
+        rep, np_ = case
         n = p["n0"] * rep * rep
-        res = {"route": route, "n": n, "rep": rep, "np": np_, "ok": False}
-        if not st["ok"]:
-            res["failure"] = "preparation failed"
-            return res
-        # best of `repeats` measurements (other jobs on the machine only slow a run down)
-        tries = [measure(rep, np_, route, k) for k in range(p.get("repeats", 1))]
-        good = [t for t in tries if t["ok"]]
-        if good:
-            best = max(good, key=lambda t: t["atom_steps_per_s"])
-            res.update(best)
-            res["all_atom_steps_per_s"] = [t["atom_steps_per_s"] for t in good]
-        else:
-            res["failure"] = tries[0]["failure"]
-        spread = (f" (best of {len(good)}: " + ", ".join(f"{x:.3g}" for x in res["all_atom_steps_per_s"]) + ")"
-                  if len(good) > 1 else "")
-        ctx.write(f"  {route:8s} n={n:<6d} np={np_}: " + (
-            f"{res['atom_steps_per_s']:.3e} atom-steps/s{spread}, {res['wall_per_strain']:.3g} s per strain"
-            f" (P = {fmt(res.get('P_last'), '.3f')})" if res["ok"] else f"FAILED: {res['failure']}"))
-        return res
+        out = []
+        tries = {route: [] for route in p["routes"]}
+        if st["ok"]:
+            for k in range(p.get("repeats", 1)):
+                for route in p["routes"]:
+                    tries[route].append(measure(rep, np_, route, k))
+        for route in p["routes"]:
+            res = {"route": route, "n": n, "rep": rep, "np": np_, "ok": False}
+            good = [t for t in tries[route] if t["ok"]]
+            if good:
+                best = max(good, key=lambda t: t["atom_steps_per_s"])
+                res.update(best)
+                res["all_atom_steps_per_s"] = [t["atom_steps_per_s"] if t["ok"] else None
+                                               for t in tries[route]]
+                res["median_atom_steps_per_s"] = float(np.median([t["atom_steps_per_s"] for t in good]))
+            else:
+                res["failure"] = tries[route][0]["failure"] if tries[route] else "preparation failed"
+            if res["ok"]:
+                spread = ", ".join(f"{x:.3g}" for x in res["all_atom_steps_per_s"] if x)
+                ctx.write(f"  {route:8s} n={n:<6d} np={np_}: {res['atom_steps_per_s']:.3e} atom-steps/s "
+                          f"(best of {len(good)}: {spread}), {res['wall_per_strain']:.3g} s per strain"
+                          f" (P = {fmt(res.get('P_last'), '.3f')})")
+            else:
+                ctx.write(f"  {route:8s} n={n:<6d} np={np_}: FAILED: {res['failure']}")
+            out.append(res)
+        # paired ratios, repeat by repeat
+        ours = tries.get("project", [])
+        for res in out:
+            if res["route"] == "project" or not res["ok"]:
+                continue
+            pairs = [a["atom_steps_per_s"] / b["atom_steps_per_s"]
+                     for a, b in zip(ours, tries[res["route"]]) if a["ok"] and b["ok"]]
+            res["paired_ratios"] = pairs
+        return out
 
     # timing runs one at a time whatever --jobs says
     jobs, ctx.jobs = ctx.jobs, 1
     try:
-        runs = ctx.map(one, cases, "chart peer")
+        runs = [r for group in ctx.map(one, cases, "chart peer") for r in group]
     finally:
         ctx.jobs = jobs
     ratios = []
@@ -198,10 +226,28 @@ def run_throughput(ctx: Context, p: dict) -> dict:
                               and r["route"] == peer and r["ok"]), None)
                 if ours and other:
                     ratio = ours["atom_steps_per_s"] / other["atom_steps_per_s"]
-                    ratios.append({"n": ours["n"], "np": np_, "peer": peer, "ratio": ratio})
-                    ctx.write(f"  n={ours['n']:<6d} np={np_}: ours/{peer} atom-steps/s = {ratio:.2f}")
+                    pairs = other.get("paired_ratios") or [ratio]
+                    ratios.append({"n": ours["n"], "np": np_, "peer": peer, "ratio": ratio,
+                                   "ratio_median_paired": float(np.median(pairs)),
+                                   "ratio_min_paired": float(min(pairs)), "ratio_max_paired": float(max(pairs))})
+                    ctx.write(f"  n={ours['n']:<6d} np={np_}: ours/{peer} atom-steps/s = {ratio:.2f} (best/best); "
+                              f"paired repeats: median {np.median(pairs):.2f}, {min(pairs):.2f}-{max(pairs):.2f}")
+    # strong scaling from 1 to each rank count, best runs
+    scaling = []
+    for rep in p["reps"]:
+        for route in p["routes"]:
+            one_rank = next((r for r in runs if r["rep"] == rep and r["np"] == 1 and r["route"] == route
+                             and r["ok"]), None)
+            for np_ in ctx.nps:
+                other = next((r for r in runs if r["rep"] == rep and r["np"] == np_ and r["route"] == route
+                              and r["ok"]), None)
+                if one_rank and other and np_ > 1:
+                    eff = other["atom_steps_per_s"] / (np_ * one_rank["atom_steps_per_s"])
+                    scaling.append({"n": other["n"], "np": np_, "route": route, "efficiency": eff})
+                    ctx.write(f"  strong scaling {route:8s} n={other['n']:<6d} 1 -> {np_} ranks: {100 * eff:.0f} %")
     fig = plot(ctx, runs, ratios, p)
-    return {"runs": runs, "ratios": ratios, "figures": [fig.name], "prepare_summary": st.get("summary", {})}
+    return {"runs": runs, "ratios": ratios, "scaling": scaling, "figures": [fig.name],
+            "prepare_summary": st.get("summary", {})}
 
 
 def plot(ctx: Context, runs: list[dict], ratios: list[dict], p: dict):
@@ -246,9 +292,28 @@ def summary_md(res: dict) -> str:
     out = ["## 5. Throughput against the LAMMPS peer", "",
            md_table(["n", "ranks", "route", "atom-steps/s", "wall s / strain"], rows), ""]
     if res.get("ratios"):
-        out += [md_table(["n", "ranks", "peer", "ours/peer"],
-                         [[str(r["n"]), str(r["np"]), r["peer"], f"{r['ratio']:.2f}"]
+        out += [md_table(["n", "ranks", "peer", "ours/peer (best/best)", "paired repeats: median (min-max)"],
+                         [[str(r["n"]), str(r["np"]), r["peer"], f"{r['ratio']:.2f}",
+                           f"{r.get('ratio_median_paired', r['ratio']):.2f} "
+                           f"({r.get('ratio_min_paired', r['ratio']):.2f}-{r.get('ratio_max_paired', r['ratio']):.2f})"]
                           for r in res["ratios"]]), ""]
+    if res.get("scaling"):
+        out += ["Strong scaling (best runs): atom-steps/s on N ranks / (N × on 1 rank):", "",
+                md_table(["n", "ranks", "route", "efficiency"],
+                         [[str(r["n"]), str(r["np"]), r["route"], f"{100 * r['efficiency']:.0f} %"]
+                          for r in res["scaling"]]), ""]
+    # where the time goes: ns per atom-step of each section, best runs on one rank
+    rows = []
+    for r in sorted(res.get("runs", []), key=lambda r: (r["n"], r["route"])):
+        sec = r.get("sections") or {}
+        if r.get("ok") and r["np"] == 1 and sec:
+            per = 1e9 / (r["atoms"] * r["steps"])
+            rows.append([str(r["n"]), r["route"]] + [fmt(sec.get(k, 0.0) * per, ".1f")
+                                                     for k in ("Pair", "Neigh", "Comm", "Modify", "Other")]
+                        + [fmt(r["loop"] * per, ".1f")])
+    if rows:
+        out += ["Time per atom-step (ns) by section of the LAMMPS timing breakdown, one rank:", "",
+                md_table(["n", "route", "Pair", "Neigh", "Comm", "Modify", "Other", "total"], rows), ""]
     tts = res.get("tts")
     if tts:
         tp = tts["params"]

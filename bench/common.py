@@ -125,14 +125,27 @@ def fmt_pm(x, err, spec: str = ".4f") -> str:
 LOOP_RE = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 
 
+SECTION_NAMES = ("Pair", "Bond", "Kspace", "Neigh", "Comm", "Output", "Modify", "Other")
+
+
 def loop_times(text: str) -> list[dict]:
-    """Every ``Loop time of T on P procs for S steps with A atoms`` line."""
+    """Every ``Loop time of T on P procs for S steps with A atoms`` line, with
+    the average seconds of each section of the timing breakdown after it
+    (``sections``: {'Pair': s, 'Modify': s, ...}; 'Other' has only an average)."""
     rows = []
     for line in text.splitlines():
         m = LOOP_RE.match(line.strip())
         if m:
             rows.append({"time": float(m.group(1)), "procs": int(m.group(2)),
-                         "steps": int(m.group(3)), "atoms": int(m.group(4))})
+                         "steps": int(m.group(3)), "atoms": int(m.group(4)), "sections": {}})
+            continue
+        cells = [c.strip() for c in line.split("|")]
+        if rows and len(cells) >= 3 and cells[0] in SECTION_NAMES:
+            try:
+                # min | avg | max ...; the Other row has only the avg
+                rows[-1]["sections"][cells[0]] = float(cells[2] if cells[2] else cells[1])
+            except ValueError:
+                pass
     return rows
 
 
