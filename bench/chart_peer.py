@@ -36,7 +36,9 @@ deform/pressure in the same deck, with the same closing, steady-state
 detector and output, which favours the peer), and ours at the larger time
 step that chart 1 finds as accurate (``fast_dtfactor``).  Reported: the
 wall time of the process, its split into closing + transient and
-production, mu* and nu with their errors; the best of ``tts_repeats``.
+production, mu* and nu with their errors; the mean over ``repeats`` random
+starts (seeds 2026, 2027, ...: the strain the steady-state detector needs
+varies from start to start; every variant gets the same starts).
 """
 
 from __future__ import annotations
@@ -56,7 +58,7 @@ FULL = {"n0": 800, "reps": [1, 2, 4, 8], "h0": 1e-5, "I": 0.1, "warmup": 500, "s
         "min_atom_steps": 3.2e7,
         "routes": ["project", "hooke", "granular"], "prep_strain": 2.0, "dtfactor": 50,
         "tts": {"n": 800, "h0": 1e-5, "I": 0.1, "strain": 10, "block": 1.0, "fast_dtfactor": 20,
-                "repeats": 2}}
+                "repeats": 3}}
 LABELS = {"project": "ours: cohesive + gear/sphere + shear/dilate",
           "hooke": "peer: gran/hooke/history + nve/sphere + deform/pressure",
           "granular": "peer: granular hooke + nve/sphere + deform/pressure"}
@@ -95,8 +97,10 @@ def run_tts(ctx: Context, p: dict) -> dict:
     def one(case):
         label, var, k = case
         key = label.split(",")[0] + ("_fast" if "dtfactor" in var else "")
+        # repeat k starts from its own random gas: the strain the steady-state
+        # detector needs varies from one start to the next
         run_ = ctx.shear(f"tts/{key}_r{k}", n=p["n"], h0=p["h0"], I=p["I"], strain=p["strain"],
-                         block=p["block"], **var)
+                         block=p["block"], seed=2026 + k, **var)
         summ = run_.summary() or {}
         res = {"label": label, "vars": var, "repeat": k, "ok": bool(run_.ok and summ), "wall": run_.wall,
                "failure": run_.failure}
@@ -104,7 +108,10 @@ def run_tts(ctx: Context, p: dict) -> dict:
             cost = shear_cost(run_)
             res.update({q: summ.get(q) for q in ("mu_star", "mu_star_err", "nu", "nu_err", "time_to_steady",
                                                   "steady_detected", "steps", "production_steps", "timestep")})
-            res.update(loop_total=cost["loop_total"], production_loop=cost["production_loop"],
+            # the production runs block by block: its time is the cost per strain of the
+            # last blocks (shear_cost) times the production strain
+            prod_strain = float(summ["production_steps"]) * float(summ["timestep"]) * float(summ["I"])
+            res.update(loop_total=cost["loop_total"], production_loop=cost["wall_per_strain"] * prod_strain,
                        wall_per_strain=cost["wall_per_strain"], strain_total=cost.get("strain_total"))
         ctx.write(f"  tts {label:24s} run {k}: " + (
             f"{res['wall']:.1f} s (production {fmt(res['production_loop'], '.1f')} s, "
@@ -117,17 +124,26 @@ def run_tts(ctx: Context, p: dict) -> dict:
         runs = ctx.map(one, cases, "chart peer: time to solution")
     finally:
         ctx.jobs = jobs
+    # per variant the mean over the starts (every variant sees the same starts)
     best = {}
-    for r in runs:
-        if r["ok"] and (r["label"] not in best or r["wall"] < best[r["label"]]["wall"]):
-            best[r["label"]] = r
+    for label, _ in variants:
+        rs = [r for r in runs if r["label"] == label and r["ok"]]
+        if not rs:
+            continue
+        mean = {q: float(np.mean([r[q] for r in rs])) for q in
+                ("wall", "production_loop", "strain_total", "mu_star", "nu", "wall_per_strain")}
+        mean.update(label=label, starts=len(rs), timestep=rs[0]["timestep"],
+                    mu_star_err=float(np.mean([r["mu_star_err"] for r in rs])),
+                    nu_err=float(np.mean([r["nu_err"] for r in rs])),
+                    wall_min=float(min(r["wall"] for r in rs)), wall_max=float(max(r["wall"] for r in rs)))
+        best[label] = mean
     peer = best.get("peer")
     ratios = {}
     for label, r in best.items():
         if peer and label != "peer":
             ratios[label] = peer["wall"] / r["wall"]
             ctx.write(f"  time to solution: peer/({label}) = {ratios[label]:.2f} "
-                      f"({peer['wall']:.1f} s / {r['wall']:.1f} s)")
+                      f"(mean over {r['starts']} starts: {peer['wall']:.1f} s / {r['wall']:.1f} s)")
     return {"params": p, "runs": runs, "best": best, "peer_over": ratios}
 
 
@@ -319,12 +335,14 @@ def summary_md(res: dict) -> str:
         tp = tts["params"]
         rows = []
         for label, r in tts["best"].items():
-            rows.append([label, fmt(r["wall"], ".1f"), fmt(r["wall"] - r["production_loop"], ".1f"),
+            rows.append([label, f"{r['wall']:.1f} ({r.get('wall_min', r['wall']):.1f}–{r.get('wall_max', r['wall']):.1f})",
+                         fmt(r["wall"] - r["production_loop"], ".1f"),
                          fmt(r["production_loop"], ".1f"), fmt(r.get("strain_total"), ".1f"),
                          fmt_pm(r["mu_star"], r["mu_star_err"]), fmt_pm(r["nu"], r["nu_err"]),
                          fmt(tts["peer_over"].get(label), ".2f")])
         out += [f"Time to solution: the shear deck, n = {tp['n']}, h0 = {tp['h0']:g}, I = {tp['I']:g}, "
-                f"steady state + strain {tp['strain']:g}, one rank, best of {tp['repeats']}:", "",
+                f"steady state + strain {tp['strain']:g}, one rank, mean over {tp['repeats']} random starts "
+                f"(seeds 2026, 2027, ...; wall min–max in brackets):", "",
                 md_table(["variant", "wall s", "closing + transient s", "production s", "strain in all",
                           "μ*", "ν", "peer / this"], rows), ""]
     return "\n".join(out)

@@ -262,20 +262,12 @@ template <int NEWTON, int TALLY> void PairCohesive::eval()
         phi = MIN(1.0, MAX(0.0, 0.5 + h / (fabs(vn) * dt)));
       if (phi <= 0.0) continue;
 
-      // viscous force N_v = zeta_ij dh/dt, zeta_ij = damp sqrt(m_ij k_n) (section 3.2):
-      // a live contact keeps zeta_ij in its history (one division and one square
-      // root less per contact and step); the setup evaluation recomputes it, so
-      // that masses changed between runs are taken
-      double zeta;
-      if (touching && hist[HIST_BIRTH] >= 0.0 && advance)
-        zeta = hist[HIST_DAMPING];
-      else {
-        const double mj = rmass[j];
-        const double mij = mi * mj / (mi + mj);
-        zeta = c.damp * sqrt(mij * c.kn);
-        if (touching) hist[HIST_DAMPING] = zeta;
-      }
-      const double Nv = zeta * vn;
+      // viscous force N_v = zeta_ij dh/dt, zeta_ij = damp sqrt(m_ij k_n) (section 3.2).
+      // (Caching zeta_ij per contact saved no time at n = 800 and adds a
+      // quarter to the history's memory traffic at large n)
+      const double mj = rmass[j];
+      const double mij = mi * mj / (mi + mj);
+      const double Nv = c.damp * sqrt(mij * c.kn) * vn;
 
       // elastic and cohesive parts: at h in a full step; in a step where the
       // contact begins or ends, their mean over the time in contact, during

@@ -31,10 +31,8 @@ class PairCohesive : public Pair {
   // energy lost when a contact opens
   enum { DISS_VISCOUS = 0, DISS_FRICTION = 1, DISS_RELEASE = 2, NDISSIPATION = 3 };
 
-  // per-contact history values, in this order; HIST_DAMPING caches the
-  // damping coefficient zeta_ij of the contact (masses are fixed in a run),
-  // set at birth and again in every setup force evaluation
-  enum { HIST_DELTA = 0, HIST_BIRTH = 1, HIST_SLIDING = 2, HIST_DAMPING = 3, NHISTORY = 4 };
+  // per-contact history values, in this order
+  enum { HIST_DELTA = 0, HIST_BIRTH = 1, HIST_SLIDING = 2, NHISTORY = 3 };
 
   // all parts of one contact, as used by single() and compute contact/local
   struct ContactForces {

@@ -122,6 +122,7 @@ def test_time_to_solution_numbers(bench_out):
         assert finite(r["wall"]) and r["wall"] > 0
         assert 0 < r["production_loop"] < r["wall"]
         assert finite(r["mu_star"]) and finite(r["nu"]) and 0.5 < r["nu"] < 0.9
+    assert all(0 < r["production_loop"] < r["wall"] for r in tts["best"].values())
     fast = next(r for r in tts["runs"] if "dtfactor" in r["vars"])
     assert abs(fast["timestep"] * fast["vars"]["dtfactor"]
                - tts["best"]["ours"]["timestep"] * 50) < 1e-12, "fast variant must only change dt"
