@@ -108,10 +108,7 @@ def run_tts(ctx: Context, p: dict) -> dict:
             cost = shear_cost(run_)
             res.update({q: summ.get(q) for q in ("mu_star", "mu_star_err", "nu", "nu_err", "time_to_steady",
                                                   "steady_detected", "steps", "production_steps", "timestep")})
-            # the production runs block by block: its time is the cost per strain of the
-            # last blocks (shear_cost) times the production strain
-            prod_strain = float(summ["production_steps"]) * float(summ["timestep"]) * float(summ["I"])
-            res.update(loop_total=cost["loop_total"], production_loop=cost["wall_per_strain"] * prod_strain,
+            res.update(loop_total=cost["loop_total"], production_loop=production_time(run_.loops, summ),
                        wall_per_strain=cost["wall_per_strain"], strain_total=cost.get("strain_total"))
         ctx.write(f"  tts {label:24s} run {k}: " + (
             f"{res['wall']:.1f} s (production {fmt(res['production_loop'], '.1f')} s, "
@@ -145,6 +142,20 @@ def run_tts(ctx: Context, p: dict) -> dict:
             ctx.write(f"  time to solution: peer/({label}) = {ratios[label]:.2f} "
                       f"(mean over {r['starts']} starts: {peer['wall']:.1f} s / {r['wall']:.1f} s)")
     return {"params": p, "runs": runs, "best": best, "peer_over": ratios}
+
+
+def production_time(loops: list[dict], summ: dict) -> float:
+    """Loop time of the production: the deck runs it block by block, one
+    ``run`` per block, as the last runs of the deck; their steps add up to
+    summary.json's production_steps."""
+    want = int(summ.get("production_steps", 0))
+    steps, time_ = 0, 0.0
+    for loop in reversed(loops):
+        if steps >= want:
+            break
+        steps += loop["steps"]
+        time_ += loop["time"]
+    return time_ if steps == want and want > 0 else float("nan")
 
 
 def run_throughput(ctx: Context, p: dict) -> dict:
@@ -295,7 +306,8 @@ def plot(ctx: Context, runs: list[dict], ratios: list[dict], p: dict):
         a.legend(fontsize=7)
         plain_log_ticks(a, [p["n0"] * r * r for r in p["reps"]])
     fig.suptitle(f"throughput, dense bi-periodic shear, eta = 0, h0 = {p['h0']:g}, dt = tau_c/{p['dtfactor']}, "
-                 f"{p['steps']} steps after {p['warmup']} (busy machine: compare ratios)", fontsize=9)
+                 f"runs of >= {p['steps']} steps and >= {p.get('min_atom_steps', 0):.2g} atom-steps after {p['warmup']}, "
+                 f"best of {p.get('repeats', 1)} (busy machine: compare ratios)", fontsize=9)
     return savefig(fig, ctx.out / "peer.png")
 
 
