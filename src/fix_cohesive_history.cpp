@@ -10,6 +10,7 @@
 #include "error.h"
 #include "force.h"
 #include "memory.h"
+#include "modify.h"
 #include "neigh_list.h"
 #include "pair.h"
 #include "update.h"
@@ -27,7 +28,7 @@ static constexpr int INITIAL_CAPACITY = 8;
 FixCohesiveHistory::FixCohesiveHistory(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), birth_index(0), nvalues(0), pair(nullptr), npartner(nullptr),
     partner_tag(nullptr), partner_values(nullptr), capacity(INITIAL_CAPACITY), nmax_atom(0),
-    partners_current(true), slot_offset(nullptr), slot_values(nullptr), maxlocal_slots(0),
+    partners_current(true), fold_every_step(false), slot_offset(nullptr), slot_values(nullptr), maxlocal_slots(0),
     maxslots(0)
 {
   if (narg != 5)
@@ -69,6 +70,7 @@ FixCohesiveHistory::~FixCohesiveHistory()
 int FixCohesiveHistory::setmask()
 {
   int mask = 0;
+  mask |= POST_INTEGRATE;
   mask |= PRE_EXCHANGE;
   mask |= POST_NEIGHBOR;
   mask |= MIN_PRE_EXCHANGE;
@@ -85,6 +87,27 @@ void FixCohesiveHistory::init()
   if (!pair)
     error->all(FLERR, "Fix {} requires pair style cohesive (it is created by that pair style)",
                style);
+
+  // fixes act in the order of the fix list.  One that acts in pre_exchange
+  // before this fix (defined before the pair style) may migrate, sort, create
+  // or delete atoms there (fix deform flip, balance, deposit ...), after which
+  // the slots no longer match the atoms: then the history is saved on the
+  // atoms at every step, before any pre_exchange
+  fold_every_step = false;
+  std::string first;
+  const auto &fixes = modify->get_fix_list();
+  for (std::size_t k = 0; k < fixes.size() && fixes[k] != this; k++)
+    if (modify->fmask[k] & (PRE_EXCHANGE | MIN_PRE_EXCHANGE)) {
+      fold_every_step = true;
+      first = fmt::format("{} ({})", fixes[k]->id, fixes[k]->style);
+      break;
+    }
+  if (fold_every_step && comm->me == 0)
+    error->warning(FLERR,
+                   "Fix {} is defined before pair_style cohesive and acts before the contact "
+                   "history when atoms migrate: the history is saved on the atoms at every "
+                   "step (slower); define pair_style cohesive before that fix",
+                   first);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -99,9 +122,14 @@ void FixCohesiveHistory::post_neighbor()
   unfold_partners_into_slots();
 }
 
+void FixCohesiveHistory::post_integrate()
+{
+  if (fold_every_step) fold_slots_into_partners();
+}
+
 void FixCohesiveHistory::pre_exchange()
 {
-  fold_slots_into_partners();
+  if (!partners_current) fold_slots_into_partners();
 }
 
 void FixCohesiveHistory::min_pre_exchange()

@@ -32,6 +32,7 @@ class FixCohesiveHistory : public Fix {
   int setmask() override;
   void init() override;
   void setup_post_neighbor() override;
+  void post_integrate() override;
   void pre_exchange() override;
   void post_neighbor() override;
   void min_pre_exchange() override;
@@ -74,6 +75,9 @@ class FixCohesiveHistory : public Fix {
   int capacity;              // partners per atom that fit before growing
   int nmax_atom;
   bool partners_current;    // partner lists hold the latest history
+  // a fix before this one in the fix list acts in pre_exchange and may move
+  // atoms first: fold at every step's post_integrate instead
+  bool fold_every_step;
 
   // pair slots, parallel to the half neighbor list
   bigint *slot_offset;    // first slot of each owned atom

@@ -30,6 +30,8 @@ using namespace LAMMPS_NS;
 
 static constexpr double PI = 3.14159265358979323846;
 static const char HISTORY_FIX_ID[] = "COHESIVE_HISTORY";
+// holds the history fix's place in the fix list from the pair_style command on
+static const char HISTORY_PLACEHOLDER_ID[] = "COHESIVE_HISTORY_PLACEHOLDER";
 
 /* ---------------------------------------------------------------------- */
 
@@ -48,6 +50,17 @@ PairCohesive::PairCohesive(LAMMPS *lmp) :
   pvector = new double[nextra];
   for (int k = 0; k < nextra; k++) pvector[k] = 0.0;
   force_box[0] = force_box[1] = force_box[2] = 0.0;
+
+  // The history must be folded onto the atoms (pre_exchange) before any fix
+  // that migrates or reorders atoms in its own pre_exchange (fix deform flip,
+  // fix balance, deposit, ...).  Fixes act in the order of the fix list, so
+  // the history fix takes its place now, when the pair style is defined and
+  // before the deck's fixes; it becomes the real fix in init_style(), after a
+  // read_restart has stored the fixes' restart data (the pair style is
+  // created before that).  Fixes defined before the pair style are handled
+  // by the history fix itself (FixCohesiveHistory::init).
+  if (!modify->get_fix_by_id(HISTORY_FIX_ID) && !modify->get_fix_by_id(HISTORY_PLACEHOLDER_ID))
+    modify->add_fix(fmt::format("{} all DUMMY", HISTORY_PLACEHOLDER_ID), 1);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -58,6 +71,7 @@ PairCohesive::~PairCohesive()
   delete[] svector;
   delete[] pvector;
   if (fix_history && modify->get_fix_by_id(HISTORY_FIX_ID)) modify->delete_fix(HISTORY_FIX_ID);
+  if (modify->get_fix_by_id(HISTORY_PLACEHOLDER_ID)) modify->delete_fix(HISTORY_PLACEHOLDER_ID);
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(cutsq);
@@ -518,11 +532,14 @@ void PairCohesive::init_style()
 
   if (!fix_history) {
     fix_history = dynamic_cast<FixCohesiveHistory *>(modify->get_fix_by_id(HISTORY_FIX_ID));
-    if (!fix_history)
-      fix_history = dynamic_cast<FixCohesiveHistory *>(
-          modify->add_fix(fmt::format("{} all COHESIVE/HISTORY {} {}", HISTORY_FIX_ID,
-                                      (int) NHISTORY, (int) HIST_BIRTH),
-                          1));
+    if (!fix_history) {
+      const std::string cmd = fmt::format("{} all COHESIVE/HISTORY {} {}", HISTORY_FIX_ID,
+                                          (int) NHISTORY, (int) HIST_BIRTH);
+      Fix *created = modify->get_fix_by_id(HISTORY_PLACEHOLDER_ID)
+          ? modify->replace_fix(HISTORY_PLACEHOLDER_ID, cmd, 1)
+          : modify->add_fix(cmd, 1);
+      fix_history = dynamic_cast<FixCohesiveHistory *>(created);
+    }
     if (!fix_history) error->all(FLERR, "Pair style cohesive could not create its history fix");
   }
   if (fix_history->values_per_contact() != NHISTORY || fix_history->birth_index != HIST_BIRTH)

@@ -112,6 +112,11 @@ def run_lammps(script: str, workdir: Path, nprocs: int = 1, variables: dict | No
     if nprocs > 1:
         cmd = mpiexec_command() + ["-n", str(nprocs)] + cmd
     env = dict(os.environ, OMP_NUM_THREADS="1")
+    if nprocs > (os.cpu_count() or 1):
+        # oversubscribed (correctness tests with more ranks than cores): let
+        # MPICH's waiting ranks yield the core instead of spinning on it
+        # (Open MPI does the same by itself under --oversubscribe)
+        env.update(MPIR_CVAR_ENABLE_HEAVY_YIELD="1", MPIR_CVAR_POLLS_BEFORE_YIELD="10")
     proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout,
                           env=env)
     out = proc.stdout + proc.stderr
