@@ -7,11 +7,22 @@
    biperiodic: triclinic cell periodic in x and y (Lees-Edwards, Fig. 1b).
      P0 = (Sxx + Syy)/2 of the contact stress of eq. (5.1) plus, by default,
      the kinetic stress of the velocity fluctuations about the mean shear
-     flow; the dilation is global and affine in y; the tilt advances at
-     V = gamma_dot H(t); atoms and ghost atoms crossing the y boundary carry
-     the +-V shift of their x velocity (through the domain's deform flags,
-     as fix deform ... remap v does); the cell flips by one length when the
-     tilt passes half of it.
+     flow, measured at the end of a step; the cell advances in the next
+     step's post_integrate, right after the integrator's predictor: a global
+     affine dilation in y, the tilt by V dt, V = gamma_dot H(t).  Atoms and
+     ghost atoms crossing the y boundary carry the +-V shift of their x
+     velocity (through the domain's deform flags, as fix deform ... remap v
+     does); the cell flips by one length when the tilt passes half of it,
+     migrating atoms through intermediate tilts so that any processor grid
+     works.
+   Why post_integrate: a run's setup wraps atoms and builds ghosts with the
+     current cell; with the cell of the positions being integrated, that
+     setup is an exact symmetry, so a split run continues the uninterrupted
+     one.  Why the velocity kicks: an atom that has left the primary cell in
+     y and is not wrapped yet is an image atom, whose x velocity differs from
+     its primary copy by k V(t) (k = cells above); when V changes with H it
+     gets k dV, so that wrapping it at any later step (at a neighbor list
+     rebuild) gives the same trajectory.
    walls: rough walls of grains (Fig. 1a), bottom fixed, top moving
      rigidly at V in x and dH/dt in y; P0 is the normal force of the grains
      on the top wall per unit length; wall grains do not rotate.
@@ -21,12 +32,17 @@
 
 #include "atom.h"
 #include "comm.h"
+#include "bond.h"
 #include "compute.h"
 #include "domain.h"
 #include "error.h"
 #include "force.h"
 #include "group.h"
 #include "modify.h"
+#include "angle.h"
+#include "dihedral.h"
+#include "improper.h"
+#include "kspace.h"
 #include "pair.h"
 #include "update.h"
 
@@ -150,7 +166,7 @@ int FixShearDilate::setmask()
 {
   int mask = 0;
   if (mode == WALLS) mask |= INITIAL_INTEGRATE;
-  if (mode == BIPERIODIC) mask |= PRE_EXCHANGE;
+  if (mode == BIPERIODIC) mask |= POST_INTEGRATE | PRE_EXCHANGE;
   mask |= END_OF_STEP;
   return mask;
 }
@@ -183,13 +199,12 @@ void FixShearDilate::init()
       error->all(FLERR,
                  "Fix shear/dilate biperiodic needs a box periodic in y (Lees-Edwards); "
                  "use mode walls between rough walls");
-    // a flip remaps atoms by one cell length in x; without irregular
-    // communication they may only move to a neighbouring rank
-    if (flipflag && comm->procgrid[0] > 2)
+    // a flip migrates atoms by up to a cell length in x, through
+    // neighbour-to-neighbour exchanges of a brick decomposition
+    if (flipflag && comm->layout == Comm::LAYOUT_TILED)
       error->all(FLERR,
-                 "Fix shear/dilate biperiodic with flips needs at most 2 ranks along x (now "
-                 "{}): use e.g. 'processors 2 * 1' or 'processors 1 * 1'",
-                 comm->procgrid[0]);
+                 "Fix shear/dilate biperiodic with flips needs 'comm_style brick' (the flip "
+                 "migrates atoms along the processor grid); comm_style tiled is not supported");
   } else {
     if (domain->yperiodic)
       error->all(FLERR,
@@ -298,42 +313,6 @@ double FixShearDilate::current_height()
 }
 
 /* ----------------------------------------------------------------------
-   kinetic stress of the fluctuations about the mean flow
-   u = (gamma_dot (y - y_mid) + c_x, c_y), trace/2 per unit area
-------------------------------------------------------------------------- */
-
-double FixShearDilate::kinetic_pressure()
-{
-  const int *mask = atom->mask;
-  const double *const x = atom->x[0];
-  const double *const v = atom->v[0];
-  const double *const rmass = atom->rmass;
-  const double *const mass = atom->mass;
-  const int *const type = atom->type;
-  const int nlocal = atom->nlocal;
-  const bool all = (groupbit == 1);
-  const double ymid = domain->boxlo[1] + 0.5 * domain->yprd;
-  double msum = 0.0, px = 0.0, py = 0.0, kxx = 0.0, kyy = 0.0, global[5];
-  for (int i = 0; i < nlocal; i++) {
-    if (!all && !(mask[i] & groupbit)) continue;
-    const double m = rmass ? rmass[i] : mass[type[i]];
-    const double ux = v[3 * i] - shear_rate * (x[3 * i + 1] - ymid);
-    const double uy = v[3 * i + 1];
-    msum += m;
-    px += m * ux;
-    py += m * uy;
-    kxx += m * ux * ux;
-    kyy += m * uy * uy;
-  }
-  double local[5] = {msum, px, py, kxx, kyy};
-  MPI_Allreduce(local, global, 5, MPI_DOUBLE, MPI_SUM, world);
-  if (global[0] == 0.0) return 0.0;
-  const double kin =
-      global[3] + global[4] - (global[1] * global[1] + global[2] * global[2]) / global[0];
-  return 0.5 * kin / (domain->xprd * domain->yprd);
-}
-
-/* ----------------------------------------------------------------------
    walls: move the wall grains rigidly before the forces are evaluated
 ------------------------------------------------------------------------- */
 
@@ -364,23 +343,101 @@ void FixShearDilate::initial_integrate(int /*vflag*/)
 void FixShearDilate::end_of_step()
 {
   if (mode == BIPERIODIC)
-    update_biperiodic();
+    measure_biperiodic();
   else
-    update_walls();
+    measure_walls();
 }
 
-/* ---------------------------------------------------------------------- */
+/* ----------------------------------------------------------------------
+   P0 of the step's forces and velocities, and dH/dt = (P0 - P) L / g_p.
+   One reduction: the global virial of the contact stress (the terms of
+   compute pressure NULL virial, summed in its order) and the mass, momentum
+   and kinetic-stress sums of the fluctuations about the mean flow
+   u = (gamma_dot (y - y_mid) + c_x, c_y)
+------------------------------------------------------------------------- */
 
-void FixShearDilate::update_biperiodic()
+void FixShearDilate::measure_biperiodic()
+{
+  if (update->vflag_global != update->ntimestep)
+    error->all(FLERR,
+               "Fix shear/dilate: the virial was not computed at step {} (another fix or run "
+               "style changed the force evaluation?)",
+               update->ntimestep);
+
+  enum { VXX, VYY, MASS, PX, PY, KXX, KYY, NSUM };
+  double local[NSUM] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, global[NSUM];
+  auto add_virial = [&](const double *w) {
+    local[VXX] += w[0];
+    local[VYY] += w[1];
+  };
+  if (force->pair) add_virial(force->pair->virial);
+  if (atom->molecular != Atom::ATOMIC) {
+    if (force->bond) add_virial(force->bond->virial);
+    if (force->angle) add_virial(force->angle->virial);
+    if (force->dihedral) add_virial(force->dihedral->virial);
+    if (force->improper) add_virial(force->improper->virial);
+  }
+  for (const auto &fix : modify->get_fix_list())
+    if (fix->virial_global_flag && fix->thermo_virial) add_virial(fix->virial);
+  if (force->kspace) add_virial(force->kspace->virial);
+
+  if (kinetic) {
+    const int *mask = atom->mask;
+    const double *const x = atom->x[0];
+    const double *const v = atom->v[0];
+    const double *const rmass = atom->rmass;
+    const double *const mass = atom->mass;
+    const int *const type = atom->type;
+    const int nlocal = atom->nlocal;
+    const bool all = (groupbit == 1);
+    const double ymid = domain->boxlo[1] + 0.5 * domain->yprd;
+    double msum = 0.0, px = 0.0, py = 0.0, kxx = 0.0, kyy = 0.0;
+    for (int i = 0; i < nlocal; i++) {
+      if (!all && !(mask[i] & groupbit)) continue;
+      const double m = rmass ? rmass[i] : mass[type[i]];
+      const double ux = v[3 * i] - shear_rate * (x[3 * i + 1] - ymid);
+      const double uy = v[3 * i + 1];
+      msum += m;
+      px += m * ux;
+      py += m * uy;
+      kxx += m * ux * ux;
+      kyy += m * uy * uy;
+    }
+    local[MASS] = msum;
+    local[PX] = px;
+    local[PY] = py;
+    local[KXX] = kxx;
+    local[KYY] = kyy;
+  }
+  MPI_Allreduce(local, global, NSUM, MPI_DOUBLE, MPI_SUM, world);
+
+  const double area = domain->xprd * domain->yprd;
+  const double contact = 0.5 * (global[VXX] + global[VYY]) * force->nktv2p / area;
+  Pkin = 0.0;
+  if (kinetic && global[MASS] > 0.0) {
+    const double kin = global[KXX] + global[KYY] -
+        (global[PX] * global[PX] + global[PY] * global[PY]) / global[MASS];
+    Pkin = 0.5 * kin / area;
+  }
+  P0 = contact + Pkin;
+  // dH/dt = (P0 - P) L / g_p (section 4), applied in the next step
+  Hdot = (P0 - p_target) * domain->xprd / gp;
+  pressure->addstep(update->ntimestep + 1);
+}
+
+/* ----------------------------------------------------------------------
+   the cell at the time of the predicted positions: H += dH/dt dt as a
+   global affine dilation in y, tilt += V dt, then V = gamma_dot H
+------------------------------------------------------------------------- */
+
+void FixShearDilate::post_integrate()
+{
+  advance_biperiodic();
+}
+
+void FixShearDilate::advance_biperiodic()
 {
   const double dt = update->dt;
-  pressure->compute_vector();
-  const double *p = pressure->vector;
-  Pkin = kinetic ? kinetic_pressure() : 0.0;
-  P0 = 0.5 * (p[0] + p[1]) + Pkin;
-
-  // dH/dt = (P0 - P) L / g_p, applied as a global affine dilation in y
-  Hdot = (P0 - p_target) * domain->xprd / gp;
   const double Hold = domain->yprd;
   const double Hnew = Hold + Hdot * dt;
   if (!(Hnew > 0.0))
@@ -390,20 +447,30 @@ void FixShearDilate::update_biperiodic()
                Hnew, P0);
   const double ylo = domain->boxlo[1];
   const double scale = Hnew / Hold;
+  const double Vold = shear_rate * Hold;
+  const double Vnew = shear_rate * Hnew;
+  const double dV = Vnew - Vold;
+  const double inv_H = 1.0 / Hold;
   double *const x = atom->x[0];
+  double *const v = atom->v[0];
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
-  if (groupbit == 1)    // group all: a loop the compiler vectorises
-    for (int i = 0; i < nlocal; i++) x[3 * i + 1] = ylo + (x[3 * i + 1] - ylo) * scale;
-  else
-    for (int i = 0; i < nlocal; i++)
-      if (mask[i] & groupbit) x[3 * i + 1] = ylo + (x[3 * i + 1] - ylo) * scale;
+  const bool all = (groupbit == 1);
+  for (int i = 0; i < nlocal; i++) {
+    if (!all && !(mask[i] & groupbit)) continue;
+    const double rel = x[3 * i + 1] - ylo;
+    x[3 * i + 1] = ylo + rel * scale;
+    // an atom k cells above the primary cell (not wrapped yet) moves with
+    // the image velocity k V(t): it follows the change of V
+    const double frac = rel * inv_H;
+    if (frac < 0.0 || frac >= 1.0) v[3 * i] += floor(frac) * dV;
+  }
   domain->boxhi[1] = ylo + Hnew;
-
-  // the image cells move at V = gamma_dot H(t), exactly
+  // the image cells move at V = gamma_dot H(t): the tilt advances by the V
+  // that the images had over the step
+  domain->xy += Vold * dt;
   H = Hnew;
-  V = shear_rate * H;
-  domain->xy += V * dt;
+  V = Vnew;
   domain->h_rate[5] = V;
   strain += shear_rate * dt;
 
@@ -413,59 +480,113 @@ void FixShearDilate::update_biperiodic()
       flip_pending = -1;
     else if (domain->xy < -half)
       flip_pending = 1;
-    if (flip_pending) next_reneighbor = update->ntimestep + 1;
+    // reneighbor in this step: the flip is carried out in pre_exchange
+    if (flip_pending) next_reneighbor = update->ntimestep;
   }
   domain->set_global_box();
   domain->set_local_box();
-  pressure->addstep(update->ntimestep + 1);
 }
 
-/* ---------------------------------------------------------------------- */
+/* ----------------------------------------------------------------------
+   walls: P0 = normal force of the grains on the top wall per unit length,
+   the height from the mean lines of the wall grains (one reduction)
+------------------------------------------------------------------------- */
 
-void FixShearDilate::update_walls()
+void FixShearDilate::measure_walls()
 {
-  // normal force of the grains on the top wall per unit length
-  double fy = 0.0, fy_all = 0.0;
+  enum { FY, YTOP, NTOP, YBOT, NBOT, NSUM };
+  double local[NSUM] = {0.0, 0.0, 0.0, 0.0, 0.0}, global[NSUM];
   const int *mask = atom->mask;
   double **f = atom->f;
-  for (int i = 0; i < atom->nlocal; i++)
-    if (mask[i] & top_bit) fy += f[i][1];
-  MPI_Allreduce(&fy, &fy_all, 1, MPI_DOUBLE, MPI_SUM, world);
-  P0 = fy_all / domain->xprd;
+  double **x = atom->x;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (mask[i] & top_bit) {
+      local[FY] += f[i][1];
+      local[YTOP] += x[i][1];
+      local[NTOP] += 1.0;
+    } else if (mask[i] & bottom_bit) {
+      local[YBOT] += x[i][1];
+      local[NBOT] += 1.0;
+    }
+  }
+  MPI_Allreduce(local, global, NSUM, MPI_DOUBLE, MPI_SUM, world);
+  P0 = global[FY] / domain->xprd;
   Hdot = (P0 - p_target) * domain->xprd / gp;
-  H = current_height();
+  H = global[YTOP] / global[NTOP] - global[YBOT] / global[NBOT];
   V = rate_given ? shear_rate * H : wall_speed;
   strain += V * update->dt / H;
 }
 
 /* ----------------------------------------------------------------------
-   flip the cell by one length in x; atoms are remapped into the new cell
-   and migrate in the exchange that follows
+   flip the cell by one length in x.  The tilt changes by a cell length, so
+   an atom's fractional x coordinate changes by up to a whole cell: it may
+   belong to any rank of its row of the processor grid.  Comm::exchange only
+   hands atoms to the neighbouring ranks, so the tilt goes there in stages,
+   each moving no atom by more than the narrowest sub-domain, each followed
+   by an exchange; the last stage is left to the exchange of the reneighbor
+   that follows.  Atoms are first wrapped in y with the old tilt (the remaps
+   at intermediate tilts then never cross y, where their x shift would be
+   that of the intermediate tilt).
 ------------------------------------------------------------------------- */
+
+int FixShearDilate::flip_stages() const
+{
+  const int px = comm->procgrid[0];
+  if (px <= 2) return 1;
+  double narrowest = 1.0 / px;
+  if (comm->layout == Comm::LAYOUT_NONUNIFORM && comm->xsplit)
+    for (int k = 0; k < px; k++) narrowest = MIN(narrowest, comm->xsplit[k + 1] - comm->xsplit[k]);
+  // |change of fractional x| < 1/stages <= narrowest
+  return static_cast<int>(ceil(1.0 / narrowest - 1.0e-12));
+}
 
 void FixShearDilate::pre_exchange()
 {
   if (!flip_pending) return;
-  domain->xy += flip_pending * domain->xprd;
-  domain->set_global_box();
-  domain->set_local_box();
-  domain->image_flip(flip_pending, 0, 0);
   double **x = atom->x;
   double **v = atom->v;
   const int *mask = atom->mask;
   imageint *image = atom->image;
-  for (int i = 0; i < atom->nlocal; i++) {
-    const imageint ybefore = (image[i] >> IMGBITS) & IMGMASK;
-    domain->remap(x[i], image[i]);
-    const imageint yafter = (image[i] >> IMGBITS) & IMGMASK;
-    // an atom that the remap also wraps across y takes the velocity of its
-    // new image cell, as Domain::pbc() gives it: v_x -= V per crossing of the
-    // top boundary (LAMMPS's fix deform flips leave this out)
-    if (yafter != ybefore && (mask[i] & groupbit)) {
-      const int crossings = (int) ((yafter - ybefore + IMGMAX) & IMGMASK) - IMGMAX;
-      v[i][0] -= crossings * domain->h_rate[5];
+
+  // into the old cell: an atom wrapped across y takes the velocity of its
+  // new image cell, as Domain::pbc() gives it: v_x -= V per crossing of the
+  // top boundary (LAMMPS's fix deform flips leave this out)
+  auto remap_all = [&]() {
+    for (int i = 0; i < atom->nlocal; i++) {
+      const imageint ybefore = (image[i] >> IMGBITS) & IMGMASK;
+      domain->remap(x[i], image[i]);
+      const imageint yafter = (image[i] >> IMGBITS) & IMGMASK;
+      if (yafter != ybefore && (mask[i] & groupbit)) {
+        const int crossings = (int) ((yafter - ybefore + IMGMAX) & IMGMASK) - IMGMAX;
+        v[i][0] -= crossings * domain->h_rate[5];
+      }
+    }
+  };
+  remap_all();
+
+  // image flags of the flipped cell, before any remap with a new tilt
+  domain->image_flip(flip_pending, 0, 0);
+  const double xy_old = domain->xy;
+  const double jump = flip_pending * domain->xprd;
+  const int stages = flip_stages();
+  for (int s = 1; s <= stages; s++) {
+    domain->xy = (s == stages) ? xy_old + jump : xy_old + jump * s / stages;
+    domain->set_global_box();
+    domain->set_local_box();
+    for (int i = 0; i < atom->nlocal; i++) domain->remap(x[i], image[i]);
+    if (s < stages) {
+      domain->x2lamda(atom->nlocal);
+      comm->exchange();
+      domain->lamda2x(atom->nlocal);
+      // x, v, image may have been reallocated by arriving atoms
+      x = atom->x;
+      v = atom->v;
+      mask = atom->mask;
+      image = atom->image;
     }
   }
+  // other fixes' pre_exchange may look atoms up by ID
+  if (stages > 1 && atom->map_style != Atom::MAP_NONE) atom->map_set();
   flip_pending = 0;
   nflips++;
 }

@@ -32,6 +32,7 @@ class FixShearDilate : public Fix {
   void init() override;
   void setup(int) override;
   void initial_integrate(int) override;
+  void post_integrate() override;
   void pre_exchange() override;
   void end_of_step() override;
   double compute_vector(int) override;
@@ -63,9 +64,10 @@ class FixShearDilate : public Fix {
   int flip_pending;
 
   double current_height();
-  double kinetic_pressure();
-  void update_biperiodic();
-  void update_walls();
+  void measure_biperiodic();
+  void advance_biperiodic();
+  void measure_walls();
+  int flip_stages() const;
 };
 
 }    // namespace LAMMPS_NS

@@ -42,6 +42,9 @@ run             60000
 # stop about 100 steps before the next flip (tilt grows by V dt per step)
 variable        togo equal floor((0.5*lx-xy)/(f_cell[2]*dt))
 if "${togo} < 150" then "run $(v_togo+20)"
+# V = gamma_dot H follows H, which drifts by a percent: approach in steps
+run             $(floor(0.8*v_togo))
+run             $(floor(0.8*v_togo))
 run             $(v_togo-100)
 print           "PREP $(f_cell[5]) $(v_togo)"
 write_restart   prep.restart

@@ -297,10 +297,13 @@ def test_shear_rate_exact_every_step(production):
     assert len(s) >= STRAIN / (GDOT * DT)
     assert np.all(np.diff(s[:, 0]) == 1)
     worst = s[:, 1].max()
-    # tilt advance over each block: sum_k V_k dt = B dt <V>, flips add L
+    # tilt advance over each block: step k advances it by V_{k-1} dt, the V
+    # the images had over the step, so over steps a+1..b it is
+    # B dt <V>_{a+1..b} + (V_a - V_b) dt, with V = gamma_dot H; flips add L
     inst, b = production.inst, production.blocks
     dxy = np.diff(inst[:, 10]) + np.diff(inst[:, 8]) * inst[1:, 9]
-    tilt_err = np.abs(dxy / (BLOCK * DT * b[:, 10]) - 1.0).max()
+    expected = BLOCK * DT * b[:, 10] - GDOT * DT * np.diff(inst[:, 7])
+    tilt_err = np.abs(dxy / expected - 1.0).max()
     print(f"\nmax |V/(gdot H) - 1| + |V/(gdot ly) - 1| over {len(s)} steps = {worst:.3e}; "
           f"max relative error of the tilt advance per block = {tilt_err:.3e}")
     assert worst <= 1e-12
