@@ -201,7 +201,7 @@ void FixShearDilate::init()
                  "use mode walls between rough walls");
     // a flip migrates atoms by up to a cell length in x, through
     // neighbour-to-neighbour exchanges of a brick decomposition
-    if (flipflag && comm->layout == Comm::LAYOUT_TILED)
+    if (flipflag && comm->style == Comm::TILED)
       error->all(FLERR,
                  "Fix shear/dilate biperiodic with flips needs 'comm_style brick' (the flip "
                  "migrates atoms along the processor grid); comm_style tiled is not supported");

@@ -524,6 +524,15 @@ void PairCohesive::init_style()
                "Pair style cohesive needs the velocities of ghost atoms (viscous and tangential "
                "forces): add 'comm_modify vel yes'");
 
+  // with newton on the history of pairs with a ghost atom goes back to its
+  // owner by a variable-size reverse communication, which CommTiled lacks
+  if (force->newton_pair && comm->style == Comm::TILED)
+    error->all(FLERR,
+               "Pair style cohesive with 'newton on' needs 'comm_style brick' (the contact "
+               "history of pairs across sub-domains is sent back to the owners of their ghost "
+               "atoms, which comm_style tiled does not support); use comm_style brick or "
+               "newton off");
+
   neighbor->add_request(this, NeighConst::REQ_SIZE);
   if (comm->me == 0 && !reported)
     utils::logmesg(lmp, "pair style cohesive (lammps-cohesive {}): substep {}\n", COHESIVE_VERSION,

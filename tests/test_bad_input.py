@@ -414,21 +414,32 @@ def _mpi_ranks_work(n: int) -> str:
     return "" if proc.returncode == 0 else f"mpiexec -n {n} failed: {proc.stderr[-300:]}"
 
 
-@pytest.mark.parametrize("flip, expected", [
-    ("yes", "Fix shear/dilate biperiodic with flips needs at most 2 ranks along x (now 3)"),
-    ("no", None),
-], ids=["flip_yes_refused", "flip_no_accepted"])
-def test_flips_on_three_ranks_in_x(lammps, flip, expected):
-    """A flip remaps atoms by one cell length in x: more than 2 ranks along x
-    are refused (atoms could skip a rank); without flips 3 ranks are fine."""
+@pytest.mark.mpi
+@pytest.mark.parametrize("flip", ["yes", "no"])
+def test_flips_on_three_ranks_in_x(lammps, flip):
+    """A flip moves atoms by up to a cell length in x: fix shear/dilate
+    migrates them through intermediate tilts, so 3 ranks along x work with
+    and without flips (the trajectories: tests/test_processor_grids.py)."""
     reason = _mpi_ranks_work(3)
     if reason:
         pytest.skip(reason)
     run = lammps(cell_deck(processors="processors 3 1 1",
                            cell=BI + f" pressure 1 rate 0.1 flip {flip}"),
                  nprocs=3, timeout=TIMEOUT, check=False)
-    if expected is None:
-        assert run.returncode == 0, run.stdout[-3000:]
-        assert "3 by 1 by 1 MPI processor grid" in run.stdout
-    else:
-        assert_lammps_error(run, expected)
+    assert run.returncode == 0, run.stdout[-3000:]
+    assert "3 by 1 by 1 MPI processor grid" in run.stdout
+
+
+@pytest.mark.parametrize("newton, expected", [
+    ("on", "Pair style cohesive with 'newton on' needs 'comm_style brick'"),
+    ("off", "Fix shear/dilate biperiodic with flips needs 'comm_style brick'"),
+])
+def test_tiled_decomposition_refused(lammps, newton, expected):
+    """The history of pairs across sub-domains goes back to the ghosts' owners
+    by a reverse communication CommTiled lacks (newton on), and the staged
+    migration of a flip walks along a brick processor grid: comm_style tiled
+    gets a clear error at init instead of one in the middle of a run."""
+    run = lammps(cell_deck(processors=f"comm_style tiled\nnewton {newton}",
+                           cell=BI + " pressure 1 rate 0.1"),
+                 timeout=TIMEOUT, check=False)
+    assert_lammps_error(run, expected)
