@@ -54,7 +54,9 @@ QUICK = {"n0": 800, "reps": [1, 2], "h0": 1e-3, "I": 0.1, "warmup": 100, "steps"
          "routes": ["project", "hooke", "granular"], "prep_strain": 0.5, "dtfactor": 50,
          "tts": {"n": 200, "h0": 1e-3, "I": 0.1, "strain": 1, "block": 0.5, "fast_dtfactor": 20,
                  "repeats": 1}}
-FULL = {"n0": 800, "reps": [1, 2, 4, 8], "h0": 1e-5, "I": 0.1, "warmup": 500, "steps": 5000, "repeats": 5,
+# reps up to 16: n = 800 to 204 800 (weak scaling); every measured run has
+# >= min_atom_steps atom-steps and >= steps steps
+FULL = {"n0": 800, "reps": [1, 2, 4, 8, 16], "h0": 1e-5, "I": 0.1, "warmup": 500, "steps": 500, "repeats": 5,
         "min_atom_steps": 3.2e7,
         "routes": ["project", "hooke", "granular"], "prep_strain": 2.0, "dtfactor": 50,
         "tts": {"n": 800, "h0": 1e-5, "I": 0.1, "strain": 10, "block": 1.0, "fast_dtfactor": 20,
@@ -342,6 +344,23 @@ def summary_md(res: dict) -> str:
     if rows:
         out += ["Time per atom-step (ns) by section of the LAMMPS timing breakdown, one rank:", "",
                 md_table(["n", "route", "Pair", "Neigh", "Comm", "Modify", "Other", "total"], rows), ""]
+    # weak scaling: cost per atom-step (core-ns: loop time x ranks / atom-steps) against n
+    routes = sorted({r["route"] for r in res.get("runs", []) if r.get("ok")})
+    nps = sorted({r["np"] for r in res.get("runs", []) if r.get("ok")})
+    rows = []
+    for n in sorted({r["n"] for r in res.get("runs", []) if r.get("ok")}):
+        row = [str(n)]
+        for route in routes:
+            for np_ in nps:
+                r = next((r for r in res["runs"] if r["n"] == n and r["np"] == np_
+                          and r["route"] == route and r.get("ok")), None)
+                row.append(fmt(1e9 * np_ / r["atom_steps_per_s"], ".1f") if r else "–")
+        rows.append(row)
+    if rows:
+        out += ["Weak scaling: core-nanoseconds per atom-step (ranks / atom-steps per s, best runs) "
+                "against the number of disks:", "",
+                md_table(["n"] + [f"{route}, {np_} rank{'s' if np_ > 1 else ''}"
+                                  for route in routes for np_ in nps], rows), ""]
     tts = res.get("tts")
     if tts:
         tp = tts["params"]
