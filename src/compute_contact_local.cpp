@@ -178,7 +178,8 @@ void ComputeContactLocal::unpack_forward_comm(int n, int first, double *buf)
 double ComputeContactLocal::compute_scalar()
 {
   invoked_scalar = update->ntimestep;
-  const double mine = scan_contacts(false);
+  // not const: the serial MPI stand-in of LAMMPS (-DBUILD_MPI=off) takes void *
+  double mine = scan_contacts(false);
   MPI_Allreduce(&mine, &scalar, 1, MPI_DOUBLE, MPI_SUM, world);
   return scalar;
 }
