@@ -15,6 +15,10 @@
    with (c0, c1, c2, c3) = (1/6, 5/6, 1, 1/3).  The same scheme advances
    the rotation rate omega_z with the torque and I = m r^2/2 (disks); the
    orientation angle is not needed by the contact law and not stored.
+   The corrector multiplies by 1/m and 1/I kept per atom: computed at setup
+   and after every neighbour build (atoms exchanged, sorted, created or
+   deleted), carried with the atom by copy_arrays and pack/unpack_exchange;
+   with a fix adapt (masses or radii changing during a run) it divides.
 ------------------------------------------------------------------------- */
 
 #include "fix_gear_sphere.h"
@@ -25,6 +29,7 @@
 #include "error.h"
 #include "force.h"
 #include "memory.h"
+#include "modify.h"
 #include "update.h"
 
 #include <cstring>
@@ -36,7 +41,7 @@ using namespace FixConst;
 /* ---------------------------------------------------------------------- */
 
 FixGearSphere::FixGearSphere(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), deriv(nullptr), primed(nullptr), unprimed(1)
+    Fix(lmp, narg, arg), deriv(nullptr), primed(nullptr), unprimed(1), inverse(nullptr), varmass(0)
 {
   // Gear's coefficients for the 4-value scheme of second-order equations
   corrector[0] = 1.0 / 6.0;
@@ -86,6 +91,7 @@ FixGearSphere::~FixGearSphere()
   atom->delete_callback(id, Atom::RESTART);
   memory->destroy(deriv);
   memory->destroy(primed);
+  memory->destroy(inverse);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -94,6 +100,7 @@ int FixGearSphere::setmask()
 {
   int mask = 0;
   mask |= INITIAL_INTEGRATE;
+  mask |= POST_NEIGHBOR;
   mask |= FINAL_INTEGRATE;
   return mask;
 }
@@ -114,6 +121,12 @@ void FixGearSphere::init()
     if ((mask[i] & groupbit) && atom->radius[i] <= 0.0)
       error->one(FLERR, "Fix gear/sphere requires finite-size disks (atom {} has radius 0)",
                  atom->tag[i]);
+
+  // fix adapt (diameter, mass) changes masses and radii between neighbour
+  // builds: the precomputed inverses would go stale
+  varmass = 0;
+  for (const auto &ifix : modify->get_fix_list())
+    if (utils::strmatch(ifix->style, "^adapt")) varmass = 1;
 }
 
 /* ----------------------------------------------------------------------
@@ -125,10 +138,46 @@ void FixGearSphere::init()
 
 void FixGearSphere::setup(int /*vflag*/)
 {
+  // masses and radii may have changed since the last run (set, read_restart)
+  compute_inverse();
   const int *mask = atom->mask;
   for (int i = 0; i < atom->nlocal; i++)
     if ((mask[i] & groupbit) && !primed[i]) start_derivatives(i);
   unprimed = 1;
+}
+
+/* ----------------------------------------------------------------------
+   after a neighbour build the local atoms are those exchanged, sorted,
+   created or deleted in this step: their inverses are recomputed
+------------------------------------------------------------------------- */
+
+void FixGearSphere::post_neighbor()
+{
+  compute_inverse();
+}
+
+// 1/m and 1/I = 1/(m r^2 / 2) of atom i or of all local atoms (0 for mass
+// or radius 0: init() rejects such atoms in the group)
+void FixGearSphere::set_inverse(int i)
+{
+  const double m = atom->rmass[i];
+  const double r = atom->radius[i];
+  inverse[i][0] = m > 0.0 ? 1.0 / m : 0.0;
+  inverse[i][1] = (m > 0.0 && r > 0.0) ? 1.0 / (0.5 * m * r * r) : 0.0;
+}
+
+void FixGearSphere::compute_inverse()
+{
+  const double *__restrict rmass = atom->rmass;
+  const double *__restrict radius = atom->radius;
+  double *__restrict inv = inverse[0];
+  const int nlocal = atom->nlocal;
+  for (int i = 0; i < nlocal; i++) {
+    const double m = rmass[i];
+    const double r = radius[i];
+    inv[2 * i] = m > 0.0 ? 1.0 / m : 0.0;
+    inv[2 * i + 1] = (m > 0.0 && r > 0.0) ? 1.0 / (0.5 * m * r * r) : 0.0;
+  }
 }
 
 // a = f/m, b = 0 and alpha = torque/I, beta = 0 from the current forces
@@ -148,15 +197,11 @@ void FixGearSphere::start_derivatives(int i)
 
 void FixGearSphere::initial_integrate(int /*vflag*/)
 {
-  const int *mask = atom->mask;
-  const int nlocal = atom->nlocal;
-  const double dt = update->dt;
-  const double dt2 = 0.5 * dt * dt;
-  const double dt3 = dt * dt * dt / 6.0;
-
   // atoms new to this rank since the last step (created, read, or moved in
   // unprimed) start from the complete setup forces
   if (unprimed) {
+    const int *mask = atom->mask;
+    const int nlocal = atom->nlocal;
     for (int i = 0; i < nlocal; i++)
       if ((mask[i] & groupbit) && !primed[i]) {
         start_derivatives(i);
@@ -165,16 +210,29 @@ void FixGearSphere::initial_integrate(int /*vflag*/)
     unprimed = 0;
   }
 
-  // the per-atom arrays are contiguous: flat, unaliased pointers let the
-  // compiler vectorise the predictor
+  // group all: no mask test in the loop
+  if (groupbit == 1)
+    predictor<true>();
+  else
+    predictor<false>();
+}
+
+// the per-atom arrays are contiguous: flat, unaliased pointers let the
+// compiler vectorise the loop
+template <bool ALL> void FixGearSphere::predictor()
+{
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  const double dt = update->dt;
+  const double dt2 = 0.5 * dt * dt;
+  const double dt3 = dt * dt * dt / 6.0;
   double *__restrict x = atom->x[0];
   double *__restrict v = atom->v[0];
   double *__restrict omega = atom->omega[0];
   double *__restrict d = deriv[0];
-  const bool all = (groupbit == 1);    // group all: no mask test
 
   for (int i = 0; i < nlocal; i++) {
-    if (!all && !(mask[i] & groupbit)) continue;
+    if (!ALL && !(mask[i] & groupbit)) continue;
     double *__restrict di = d + NDERIV * i;
     x[3 * i] += v[3 * i] * dt + di[AX] * dt2 + di[BX] * dt3;
     x[3 * i + 1] += v[3 * i + 1] * dt + di[AY] * dt2 + di[BY] * dt3;
@@ -191,17 +249,34 @@ void FixGearSphere::initial_integrate(int /*vflag*/)
 
 void FixGearSphere::final_integrate()
 {
+  const bool all = (groupbit == 1);
+  if (varmass) {
+    if (all)
+      corrector_step<true, false>();
+    else
+      corrector_step<false, false>();
+  } else {
+    if (all)
+      corrector_step<true, true>();
+    else
+      corrector_step<false, true>();
+  }
+}
+
+// INVERSE: 1/m and 1/I from inverse[][], else from the current masses and radii
+template <bool ALL, bool INVERSE> void FixGearSphere::corrector_step()
+{
   const double *__restrict f = atom->f[0];
   const double *__restrict torque = atom->torque[0];
   double *__restrict x = atom->x[0];
   double *__restrict v = atom->v[0];
   double *__restrict omega = atom->omega[0];
   double *__restrict d = deriv[0];
+  const double *__restrict inv = inverse[0];
   const double *__restrict rmass = atom->rmass;
   const double *__restrict radius = atom->radius;
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
-  const bool all = (groupbit == 1);
   const double dt = update->dt;
   // e = f/m - a_p enters as c0 e dt^2/2, c1 e dt/2, c2 e, 3 c3 e/dt
   const double kx = corrector[0] * 0.5 * dt * dt;
@@ -210,21 +285,22 @@ void FixGearSphere::final_integrate()
   const double kb = 3.0 * corrector[3] / dt;
 
   for (int i = 0; i < nlocal; i++) {
-    if (!all && !(mask[i] & groupbit)) continue;
+    if (!ALL && !(mask[i] & groupbit)) continue;
     double *__restrict di = d + NDERIV * i;
-    const double minv = 1.0 / rmass[i];
+    const double minv = INVERSE ? inv[2 * i] : 1.0 / rmass[i];
+    const double iinv = INVERSE ? inv[2 * i + 1] : 1.0 / (0.5 * rmass[i] * radius[i] * radius[i]);
     const double ex = f[3 * i] * minv - di[AX];
     const double ey = f[3 * i + 1] * minv - di[AY];
+    const double ew = torque[3 * i + 2] * iinv - di[ALPHA];
     x[3 * i] += kx * ex;
     x[3 * i + 1] += kx * ey;
     v[3 * i] += kv * ex;
     v[3 * i + 1] += kv * ey;
+    omega[3 * i + 2] += kv * ew;
     di[AX] += ka * ex;
     di[AY] += ka * ey;
     di[BX] += kb * ex;
     di[BY] += kb * ey;
-    const double ew = torque[3 * i + 2] / (0.5 * rmass[i] * radius[i] * radius[i]) - di[ALPHA];
-    omega[3 * i + 2] += kv * ew;
     di[ALPHA] += ka * ew;
     di[BETA] += kb * ew;
   }
@@ -268,6 +344,7 @@ void FixGearSphere::grow_arrays(int nmax)
 {
   memory->grow(deriv, nmax, NDERIV, "gear/sphere:deriv");
   memory->grow(primed, nmax, "gear/sphere:primed");
+  memory->grow(inverse, nmax, 2, "gear/sphere:inverse");
   array_atom = deriv;
 }
 
@@ -275,6 +352,8 @@ void FixGearSphere::copy_arrays(int i, int j, int /*delflag*/)
 {
   memcpy(deriv[j], deriv[i], NDERIV * sizeof(double));
   primed[j] = primed[i];
+  inverse[j][0] = inverse[i][0];
+  inverse[j][1] = inverse[i][1];
 }
 
 void FixGearSphere::set_arrays(int i)
@@ -282,6 +361,7 @@ void FixGearSphere::set_arrays(int i)
   for (int k = 0; k < NDERIV; k++) deriv[i][k] = 0.0;
   primed[i] = 0;
   unprimed = 1;
+  set_inverse(i);
 }
 
 int FixGearSphere::pack_exchange(int i, double *buf)
@@ -296,6 +376,7 @@ int FixGearSphere::unpack_exchange(int nlocal, double *buf)
   for (int k = 0; k < NDERIV; k++) deriv[nlocal][k] = buf[k];
   primed[nlocal] = static_cast<int>(buf[NDERIV]);
   if (!primed[nlocal]) unprimed = 1;
+  set_inverse(nlocal);    // the atom style has unpacked its mass and radius
   return NDERIV + 1;
 }
 
@@ -327,7 +408,7 @@ int FixGearSphere::maxsize_restart()
 
 double FixGearSphere::memory_usage()
 {
-  return (double) atom->nmax * (NDERIV * sizeof(double) + sizeof(int));
+  return (double) atom->nmax * ((NDERIV + 2) * sizeof(double) + sizeof(int));
 }
 
 // per-atom derivatives for analysis and tests: "deriv" (N x 6) with

@@ -26,6 +26,7 @@ class FixGearSphere : public Fix {
   int setmask() override;
   void init() override;
   void setup(int) override;
+  void post_neighbor() override;
   void initial_integrate(int) override;
   void final_integrate() override;
   void reset_dt() override;
@@ -52,8 +53,15 @@ class FixGearSphere : public Fix {
   double **deriv;         // [nmax][NDERIV]: acceleration and its time derivative
   int *primed;            // 1 once an atom's derivatives hold the state of a step
   int unprimed;           // an atom may have primed = 0: initial_integrate() looks
+  double **inverse;       // [nmax][2]: 1/m and 1/I = 2/(m r^2) of the local atoms
+  int varmass;            // a fix (adapt) may change masses or radii during a run:
+                          // the corrector divides instead of using inverse[][]
 
   void start_derivatives(int);
+  void compute_inverse();
+  void set_inverse(int);
+  template <bool ALL> void predictor();
+  template <bool ALL, bool INVERSE> void corrector_step();
 };
 
 }    // namespace LAMMPS_NS

@@ -3,8 +3,8 @@
 shear/dilate biperiodic (issue: Gear / shear cells, point 6).
 
 A dense, sheared, cohesive packing of 200 disks (eta = 1, I = 0.1, pressure
-controlled, h0 = P/kn = 1e-3) is prepared and stopped about 100 steps before a box flip. From
-there, 200 steps (through the flip) must give the same positions,
+controlled, h0 = P/kn = 1e-3) is prepared and stopped at most 150 steps
+before a box flip. From there, 200 steps (through the flip) must give the same positions,
 velocities, Gear derivatives and cell height H, to 1e-10 relative, on 1 and
 2 MPI ranks and for a run split by write_restart / read_restart (new
 process) vs the same 200 steps in one run.  For the split, both sides
@@ -39,13 +39,13 @@ run             60000
 unfix           cell
 fix             cell all shear/dilate biperiodic pressure 1.0 rate 0.1
 run             60000
-# stop about 100 steps before the next flip (tilt grows by V dt per step)
+# stop at most 150 steps before the next flip (tilt grows by V dt per step; V
+# follows H, which drifts by ~1 % over the approach: repeat it until close)
 variable        togo equal floor((0.5*lx-xy)/(f_cell[2]*dt))
 if "${togo} < 150" then "run $(v_togo+20)"
-# V = gamma_dot H follows H, which drifts by a percent: approach in steps
-run             $(floor(0.8*v_togo))
-run             $(floor(0.8*v_togo))
+label           approach
 run             $(v_togo-100)
+if "${togo} > 150" then "jump SELF approach"
 print           "PREP $(f_cell[5]) $(v_togo)"
 write_restart   prep.restart
 """
