@@ -11,7 +11,9 @@
 # linked.  MPI is found by CMake (Open MPI, MPICH, or a site module); the
 # build enables only what the decks use: EXTRA-FIX (fix deform/pressure of
 # the LAMMPS-only comparison route).  Extra arguments go to cmake, e.g.
-# -DCMAKE_CXX_COMPILER=mpicxx or -DPKG_OPENMP=on.
+# -DCMAKE_CXX_COMPILER=mpicxx or -DPKG_OPENMP=on; -DBUILD_MPI=off builds a
+# serial lmp with LAMMPS's MPI stand-in (it comes after -DBUILD_MPI=on and
+# wins).  Use one BUILD_DIR per configuration: the source tree is shared.
 set -euo pipefail
 
 if [ $# -lt 2 ]; then
