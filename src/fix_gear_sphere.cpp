@@ -30,18 +30,25 @@
 #include "force.h"
 #include "memory.h"
 #include "modify.h"
+#include "neighbor.h"
 #include "update.h"
 
+#include <cmath>
 #include <cstring>
 #include <string>
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
 
+// most steps whose neighbour check one plan skips (neighcheck): bounds the
+// time over which the speeds, accelerations and box rate of the plan hold
+static constexpr int MAXSKIP = 50;
+
 /* ---------------------------------------------------------------------- */
 
 FixGearSphere::FixGearSphere(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), deriv(nullptr), primed(nullptr), unprimed(1), inverse(nullptr), varmass(0)
+    Fix(lmp, narg, arg), deriv(nullptr), primed(nullptr), unprimed(1), inverse(nullptr), varmass(0),
+    safety(0.0), armed(0), skipping(0), boxknown(0), nskipped(0), nevaluated(0)
 {
   // Gear's coefficients for the 4-value scheme of second-order equations
   corrector[0] = 1.0 / 6.0;
@@ -62,8 +69,16 @@ FixGearSphere::FixGearSphere(LAMMPS *lmp, int narg, char **arg) :
                      k, corrector[k]);
       }
       iarg += 5;
+    } else if (key == "neighcheck") {
+      if (iarg + 2 > narg)
+        error->all(FLERR, "Fix gear/sphere: keyword 'neighcheck' needs a value (0 < s <= 0.9)");
+      safety = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(safety > 0.0 && safety <= 0.9))
+        error->all(FLERR, "Fix gear/sphere: neighcheck safety must be in (0, 0.9], got {}", safety);
+      iarg += 2;
     } else
-      error->all(FLERR, "Fix gear/sphere: unknown keyword '{}' (accepted: corrector)", key);
+      error->all(FLERR, "Fix gear/sphere: unknown keyword '{}' (accepted: corrector, neighcheck)",
+                 key);
   }
 
   time_integrate = 1;
@@ -75,6 +90,14 @@ FixGearSphere::FixGearSphere(LAMMPS *lmp, int narg, char **arg) :
   peratom_flag = 1;
   size_peratom_cols = NDERIV;
   peratom_freq = 1;
+  // global output f_ID[1], f_ID[2]: steps whose neighbour check was skipped,
+  // evaluations of the margin (neighcheck)
+  vector_flag = 1;
+  size_vector = 2;
+  extvector = 0;
+  for (int c = 0; c < 8; c++)
+    for (int k = 0; k < 3; k++) corners_hold[c][k] = corners_prev[c][k] = 0.0;
+  boxstep = 0.0;
 
   grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
@@ -102,6 +125,7 @@ int FixGearSphere::setmask()
   mask |= INITIAL_INTEGRATE;
   mask |= POST_NEIGHBOR;
   mask |= FINAL_INTEGRATE;
+  mask |= POST_RUN;
   return mask;
 }
 
@@ -127,6 +151,20 @@ void FixGearSphere::init()
   varmass = 0;
   for (const auto &ifix : modify->get_fix_list())
     if (utils::strmatch(ifix->style, "^adapt")) varmass = 1;
+
+  // neighcheck steers the delay of LAMMPS's distance check: it starts from
+  // LAMMPS's every-step check
+  if (safety > 0.0) {
+    if (neighbor->every != 1 || neighbor->delay != 0 || !neighbor->dist_check)
+      error->all(FLERR,
+                 "Fix gear/sphere neighcheck requires 'neigh_modify delay 0 every 1 check yes' "
+                 "(got delay {} every {} check {})",
+                 neighbor->delay, neighbor->every, neighbor->dist_check ? "yes" : "no");
+    int count = 0;
+    for (const auto &ifix : modify->get_fix_by_style("^gear/sphere"))
+      if (static_cast<FixGearSphere *>(ifix)->safety > 0.0) count++;
+    if (count > 1) error->all(FLERR, "Fix gear/sphere: only one fix may use neighcheck");
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -154,6 +192,123 @@ void FixGearSphere::setup(int /*vflag*/)
 void FixGearSphere::post_neighbor()
 {
   compute_inverse();
+  if (safety > 0.0) {
+    // the margin is full again: plan the next check from the next step on
+    domain->box_corners();
+    memcpy(corners_hold, domain->corners, sizeof(corners_hold));
+    neighbor->delay = 0;
+    armed = 1;
+    skipping = 0;
+  }
+}
+
+void FixGearSphere::setup_post_neighbor()
+{
+  post_neighbor();
+  // no box rate known before the first step of a run
+  memcpy(corners_prev, corners_hold, sizeof(corners_prev));
+  boxstep = 0.0;
+  boxknown = 0;
+}
+
+// the deck's 'delay 0' again after a run
+void FixGearSphere::post_run()
+{
+  if (safety > 0.0) {
+    neighbor->delay = 0;
+    skipping = 0;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   adaptive neighbour check, before the distance check of this step would
+   run.  LAMMPS rebuilds once an atom has moved more than
+   (skin - c1 - c2)/2 since the last build, c1, c2 the two largest
+   displacements of the box corners (computed here in the same way), so the
+   margin left is m = (skin - c1 - c2)/2 - max_i |x_i - xhold_i|; the box
+   takes at most its largest corner displacement per step.  An atom moves over
+   tau by at most v tau + a tau^2/2 with the largest speed and acceleration
+   now, and the box by tau times its mean rate since the build: the check
+   is skipped for the k steps that use a fraction 'safety' of m, minus one
+   (other fixes move the box after this point of the step), at most
+   MAXSKIP; none in the first step of a run.  When k < 1
+   LAMMPS checks every step until the next build.  A margin found used up
+   after skipped checks counts as a dangerous build.
+------------------------------------------------------------------------- */
+
+void FixGearSphere::plan_neighbor_check()
+{
+  // a fix (shear/dilate at a flip, deform ...) forces a build in this step:
+  // nothing to plan, post_neighbor() starts afresh
+  for (const auto &ifix : modify->get_fix_list())
+    if (ifix->force_reneighbor && ifix->next_reneighbor == update->ntimestep) return;
+
+  const double *__restrict x = atom->x[0];
+  const double *__restrict v = atom->v[0];
+  const double *__restrict d = deriv[0];
+  const double *__restrict xh = neighbor->get_xhold()[0];
+  const int nlocal = atom->nlocal;
+  const double dt = update->dt;
+
+  double local[3] = {0.0, 0.0, 0.0};    // max |x - xhold|^2, |v|^2, |a|^2
+  for (int i = 0; i < nlocal; i++) {
+    const double dx = x[3 * i] - xh[3 * i];
+    const double dy = x[3 * i + 1] - xh[3 * i + 1];
+    const double vsq = v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1];
+    const double ax = d[NDERIV * i + AX];
+    const double ay = d[NDERIV * i + AY];
+    local[0] = MAX(local[0], dx * dx + dy * dy);
+    local[1] = MAX(local[1], vsq);
+    local[2] = MAX(local[2], ax * ax + ay * ay);
+  }
+  double global[3];
+  MPI_Allreduce(local, global, 3, MPI_DOUBLE, MPI_MAX, world);
+  nevaluated++;
+
+  // LAMMPS's trigger: (skin - c1 - c2)/2 with the two largest corner
+  // displacements since the build (box_corners() is current: see below)
+  double c1 = 0.0, c2 = 0.0;
+  for (int c = 0; c < 8; c++) {
+    const double dx = domain->corners[c][0] - corners_hold[c][0];
+    const double dy = domain->corners[c][1] - corners_hold[c][1];
+    const double dz = domain->corners[c][2] - corners_hold[c][2];
+    const double dc = sqrt(dx * dx + dy * dy + dz * dz);
+    if (dc > c1) {
+      c2 = c1;
+      c1 = dc;
+    } else if (dc > c2)
+      c2 = dc;
+  }
+  const double cbox = 0.5 * (c1 + c2);
+  const int ago = neighbor->ago;    // steps since the build, before this step
+  const double margin = 0.5 * neighbor->skin - cbox - sqrt(global[0]);
+  if (margin <= 0.0) {
+    if (skipping) neighbor->ndanger++;
+    neighbor->delay = 0;
+    armed = skipping = 0;
+    return;
+  }
+  const double vmax = sqrt(global[1]);
+  const double amax = sqrt(global[2]);
+  // the box: its rate in the last step, or its mean rate since the build
+  const double boxrate = MAX(boxstep, ago > 0 ? cbox / ago : 0.0) / dt;
+  // largest tau with (vmax + boxrate) tau + amax tau^2 / 2 <= safety margin
+  const double budget = safety * margin;
+  const double w = vmax + boxrate;
+  double tau;
+  if (amax > 0.0)
+    tau = 2.0 * budget / (w + sqrt(w * w + 2.0 * amax * budget));
+  else
+    tau = w > 0.0 ? budget / w : 1.0e3 * dt;
+  const double k = MIN(floor(tau / dt) - 1.0, (double) MAXSKIP);
+  if (k >= 1.0) {
+    const int skip = static_cast<int>(k);
+    neighbor->delay = ago + 1 + skip;    // this check and the next skip - 1 are skipped
+    skipping = 1;
+  } else {
+    neighbor->delay = 0;
+    armed = skipping = 0;
+  }
 }
 
 // 1/m and 1/I = 1/(m r^2 / 2) of atom i or of all local atoms (0 for mass
@@ -215,6 +370,25 @@ void FixGearSphere::initial_integrate(int /*vflag*/)
     predictor<true>();
   else
     predictor<false>();
+
+  if (safety > 0.0) {
+    // how far the box corners moved in the last step (its rate now)
+    domain->box_corners();
+    double step = 0.0;
+    for (int c = 0; c < 8; c++) {
+      const double dx = domain->corners[c][0] - corners_prev[c][0];
+      const double dy = domain->corners[c][1] - corners_prev[c][1];
+      const double dz = domain->corners[c][2] - corners_prev[c][2];
+      step = MAX(step, sqrt(dx * dx + dy * dy + dz * dz));
+    }
+    memcpy(corners_prev, domain->corners, sizeof(corners_prev));
+    boxstep = step;
+    // the distance check of this step is due (ago is incremented before it);
+    // the box rate is known from the second step of a run on
+    if (armed && boxknown && neighbor->ago + 1 >= neighbor->delay) plan_neighbor_check();
+    boxknown = 1;
+    if (skipping && neighbor->ago + 1 < neighbor->delay) nskipped++;
+  }
 }
 
 // the per-atom arrays are contiguous: flat, unaliased pointers let the
@@ -311,6 +485,13 @@ template <bool ALL, bool INVERSE> void FixGearSphere::corrector_step()
 ------------------------------------------------------------------------- */
 
 void FixGearSphere::reset_dt() {}
+
+/* ---------------------------------------------------------------------- */
+
+double FixGearSphere::compute_vector(int n)
+{
+  return n == 0 ? (double) nskipped : (double) nevaluated;
+}
 
 /* ---------------------------------------------------------------------- */
 

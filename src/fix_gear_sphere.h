@@ -26,10 +26,13 @@ class FixGearSphere : public Fix {
   int setmask() override;
   void init() override;
   void setup(int) override;
+  void setup_post_neighbor() override;
   void post_neighbor() override;
   void initial_integrate(int) override;
   void final_integrate() override;
+  void post_run() override;
   void reset_dt() override;
+  double compute_vector(int) override;
   void write_restart(FILE *) override;
   void restart(char *) override;
 
@@ -57,7 +60,20 @@ class FixGearSphere : public Fix {
   int varmass;            // a fix (adapt) may change masses or radii during a run:
                           // the corrector divides instead of using inverse[][]
 
+  // adaptive neighbour check (keyword neighcheck): LAMMPS's distance check is
+  // skipped while the atoms and the box cannot have used up the skin
+  double safety;                // fraction of the remaining margin a skip may use (0: off)
+  int armed;                    // 1 from a neighbour build until the check is handed back
+  int skipping;                 // 1 while checks are skipped
+  double corners_hold[8][3];    // box corners at the last neighbour build
+  double corners_prev[8][3];    // and at the previous step
+  double boxstep;               // largest corner displacement in the last step
+  int boxknown;                 // boxstep holds a step of this run
+  bigint nskipped;              // steps whose distance check was skipped
+  bigint nevaluated;            // evaluations of the margin
+
   void start_derivatives(int);
+  void plan_neighbor_check();
   void compute_inverse();
   void set_inverse(int);
   template <bool ALL> void predictor();
