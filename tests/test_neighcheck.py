@@ -14,7 +14,7 @@ as a dangerous build.
 - the dense sheared cohesive packing of test_equivalence (gear/sphere, fix
   deform at constant height, through a flip): the same trajectory as the
   every-step check to 1e-10, the same number of builds, no dangerous build,
-  most checks skipped;
+  most checks skipped, on 1 and 2 ranks;
 - the pressure-controlled Lees-Edwards cell of fix shear/dilate (the decks'
   route): no dangerous build, builds as with the every-step check;
 - disks accelerating from rest (the speed grows while checks are skipped):
@@ -96,6 +96,25 @@ def test_same_trajectory_as_every_step_check(sheared, tmp_path):
     assert builds == builds_ref
     assert skipped > 0.8 * 400
     assert dpos < TOL and dvel < TOL
+
+
+@pytest.mark.mpi
+def test_two_ranks_same_trajectory(sheared, tmp_path):
+    """2 ranks with neighcheck against 1 rank with the every-step check: the
+    plan is made from global maxima, so both ranks skip the same checks."""
+    ref_run, ref = _continue(tmp_path / "ref", sheared, "", 400)
+    run = run_lammps("processors 2 1 1\n" + CONTINUE, tmp_path / "nc2", nprocs=2,
+                     variables={"restart": sheared, "keyword": "neighcheck 0.5", "steps": 400})
+    other = read_dump_frames(tmp_path / "nc2" / "final.dump")[0]
+    box_x = ref["box"][0][1] - ref["box"][0][0]
+    dpos = max(np.max(np.abs(ref["xu"] - other["xu"])),
+               np.max(np.abs(ref["yu"] - other["yu"]))) / box_x
+    builds, dangerous, skipped, _ = _stats(run)
+    print(f"2 ranks: {builds} builds, {skipped:.0f} checks skipped, dpos {dpos:.1e}")
+    assert dangerous == 0
+    assert builds == _stats(ref_run)[0]
+    assert skipped > 0.8 * 400
+    assert dpos < TOL
 
 
 CELL = PACKING_200.replace("KN_VALUE", "1.0e3") + """
