@@ -69,7 +69,8 @@ echo "LAMMPS source tree: $LAMMPS_SOURCE_DIR"
 # (mpi build only) those marked mpi, on 2 ranks
 TESTS=(tests/test_build.py tests/test_collision.py tests/test_static_law.py
   tests/test_friction.py tests/test_gear.py tests/test_gear_inverse.py tests/test_equivalence.py
-  tests/test_cell_equivalence.py tests/test_history_capacity.py)
+  tests/test_cell_equivalence.py tests/test_history_capacity.py tests/test_history_migration.py
+  tests/test_split_runs.py tests/test_processor_grids.py tests/test_neighcheck.py)
 
 # lmp -h of a build: the first lines and the project's styles it lists
 show_help() {
