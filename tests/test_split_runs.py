@@ -21,7 +21,7 @@ the measure of test_cell_equivalence), on 1 and 2 ranks:
 - write_restart after 100 steps, read_restart in a new process, `run 100`,
   against `run 200` (no write_restart in the reference);
 - neighbour lists rebuilt every 10 steps against every step (check no), 400
-  steps.
+  steps (between walls 200: see CADENCE_STEPS).
 
 The splits use the decks' neighbour settings (rebuild once an atom has moved
 half the skin), so that atoms sit outside the cell at a split.
@@ -188,10 +188,22 @@ def test_restart_split(geometry, nprocs, prepared, references, tmp_path):
     assert _compare(references(geometry, nprocs, 200), other) < TOL
 
 
+# steps of the cadence comparison.  Between rough walls the top wall is one
+# rigid body driven by the sum of its contact forces, which couples every
+# contact with it: round-off grows much faster there.  Measured from the walls
+# state of this test: 1 and 2 ranks (sums in another order, same cadence)
+# differ by 1e-11 in P0 after 100 steps, 4e-6 after 200 and 7e-2 after 400;
+# the bi-periodic cell by 1e-12 after 400.  So the walls comparison runs 200
+# steps, where round-off alone stays below 1e-10 (old main passed it too: the
+# dependence on the wrap time was bi-periodic only, 2e-6 there)
+CADENCE_STEPS = {"biperiodic": 400, "walls": 200}
+
+
 @pytest.mark.parametrize("nprocs", RANKS)
 @pytest.mark.parametrize("geometry", GEOMETRIES)
 def test_rebuild_cadence(geometry, nprocs, prepared, references, tmp_path):
     every_step = {"every": 1, "check": "no"}
-    other = _run(tmp_path, geometry, prepared[geometry], "run 400\n", nprocs,
+    steps = CADENCE_STEPS[geometry]
+    other = _run(tmp_path, geometry, prepared[geometry], f"run {steps}\n", nprocs,
                  {"every": 10, "check": "no"})
-    assert _compare(references(geometry, nprocs, 400, every_step), other) < TOL
+    assert _compare(references(geometry, nprocs, steps, every_step), other) < TOL
