@@ -292,9 +292,12 @@ void FixGearSphere::plan_neighbor_check()
   const double amax = sqrt(global[2]);
   // the box: its rate in the last step, or its mean rate since the build
   const double boxrate = MAX(boxstep, ago > 0 ? cbox / ago : 0.0) / dt;
-  // largest tau with (vmax + boxrate) tau + amax tau^2 / 2 <= safety margin
+  // largest tau with (vmax + 2 boxrate) tau + amax tau^2 / 2 <= safety margin:
+  // the box corners use the margin at up to boxrate, and a fix that dilates
+  // the cell affinely (shear/dilate, deform remap x) moves atoms by up to as
+  // much again, which their velocities do not show
   const double budget = safety * margin;
-  const double w = vmax + boxrate;
+  const double w = vmax + 2.0 * boxrate;
   double tau;
   if (amax > 0.0)
     tau = 2.0 * budget / (w + sqrt(w * w + 2.0 * amax * budget));
