@@ -193,10 +193,14 @@ template <int NEWTON, int TALLY> void PairCohesive::eval()
   double diss_viscous = 0.0, diss_friction = 0.0, diss_release = 0.0;
   double vxx = 0.0, vyy = 0.0, vxy = 0.0;
 
-  // sub-step contact time: pairs that are apart now may touch during
-  // [t - dt/2, t + dt/2] only if their gap is below (fastest speed) * dt
+  // sub-step contact time: a pair that is apart now touches during
+  // [t - dt/2, t + dt/2] (phi > 0 below) only if its gap r - (R_i + R_j) is
+  // below |vn| dt/2.  REACH_PAIR tests each pair against that bound without a
+  // square root (see the loop); REACH_GLOBAL, the bound of earlier versions,
+  // against (fastest speed) * dt >= |vn| dt/2 for every pair; REACH_ALL admits
+  // every neighbour entry.  All three give the same forces to the bit
   double reach = 0.0;
-  if (substep) {
+  if (substep && reach_mode == REACH_GLOBAL) {
     // four independent maxima: one chain of maxsd would cost its latency per atom
     double m[4] = {0.0, 0.0, 0.0, 0.0};
     const int nall = nlocal + atom->nghost;
@@ -247,7 +251,19 @@ template <int NEWTON, int TALLY> void PairCohesive::eval()
           hist[HIST_BIRTH] = -1.0;
           hist[HIST_SLIDING] = 0.0;
         }
-        if (!substep || rsq >= (radsum + reach) * (radsum + reach)) continue;
+        if (!substep) continue;
+        if (reach_mode == REACH_PAIR) {
+          // phi > 0 needs r - R < |vn| dt/2 = |dot| dt/(2 r), R = R_i + R_j,
+          // dot = del.(v_i - v_j) = -r vn; r > R makes that imply
+          // R r < R^2 + |dot| dt/2, squared: rsq R^2 < (R^2 + |dot| dt/2)^2.
+          // The factor 1 + 1e-12 keeps the pairs at the bound whose phi is a
+          // rounding error above 0
+          const double dot = delx * (vxi - v[3 * j]) + dely * (vyi - v[3 * j + 1]);
+          const double rs2 = radsum * radsum;
+          const double lim = rs2 + halfdt * fabs(dot);
+          if (rsq * rs2 >= (1.0 + 1.0e-12) * lim * lim) continue;
+        } else if (reach_mode == REACH_GLOBAL && rsq >= (radsum + reach) * (radsum + reach))
+          continue;
       }
 
       if (rsq == 0.0)
@@ -286,9 +302,9 @@ template <int NEWTON, int TALLY> void PairCohesive::eval()
       // elastic and cohesive parts: at h in a full step; in a step where the
       // contact begins or ends, their mean over the time in contact, during
       // which h grows linearly from 0 to h_end = |vn| phi dt
-      double Ne, Na = 0.0;
+      double Ne, Na = 0.0, hend = 0.0;
       if (phi < 1.0) {
-        const double hend = fabs(vn) * phi * dt;
+        hend = fabs(vn) * phi * dt;
         Ne = 0.5 * c.kn * hend;
         if (c.force_law == COHESION_SQRT)
           Na = 0.0 - (2.0 / 3.0) * c.sqrt4knnc * sqrt(hend);
@@ -359,8 +375,22 @@ template <int NEWTON, int TALLY> void PairCohesive::eval()
       // plain product asymmetric, the paper takes its symmetric part
       if (TALLY) {
         if (eflag) {
+          // U = k_n h^2/2 - (2/3) sqrt(4 k_n N_c) h^(3/2) + k_t delta^2/2 (sqrt law).
+          // In a step where the contact begins or ends the force is the mean of
+          // the law over the step along h + vn s, and so is the energy: phi
+          // times the mean of U(u) for u from 0 to h_end, k_n h_end^2/6 -
+          // (4/15) sqrt(4 k_n N_c) h_end^(3/2) (dmt: -N_c h_end/2), apart pairs
+          // included; the tangential spring keeps k_t delta^2/2 while h > 0
           double evdwl = 0.0;
-          if (touching) {
+          if (phi < 1.0) {
+            evdwl = c.kn * hend * hend / 6.0;
+            if (c.law == COHESION_SQRT)
+              evdwl -= (4.0 / 15.0) * c.sqrt4knnc * hend * sqrt(hend);
+            else if (c.law == COHESION_DMT)
+              evdwl -= 0.5 * c.nc * hend;
+            evdwl *= phi;
+            if (touching) evdwl += 0.5 * c.kt * delta * delta;
+          } else {
             evdwl = 0.5 * c.kn * h * h + 0.5 * c.kt * delta * delta;
             if (c.law == COHESION_SQRT)
               evdwl -= (2.0 / 3.0) * c.sqrt4knnc * h * sqrt(h);
@@ -398,17 +428,32 @@ template <int NEWTON, int TALLY> void PairCohesive::eval()
 void PairCohesive::settings(int narg, char **arg)
 {
   substep = 1;
+  reach_mode = REACH_PAIR;
   for (int iarg = 0; iarg < narg; iarg += 2) {
     const std::string key = arg[iarg];
-    if (key != "substep")
+    if (key != "substep" && key != "reach")
       error->all(FLERR,
-                 "Pair style cohesive: unknown keyword '{}' (accepted: substep yes|no); give "
-                 "the contact law with pair_coeff I J kn K_N kt K_T e E mu MU nc N_C "
-                 "[cohesion sqrt|dmt|none]",
+                 "Pair style cohesive: unknown keyword '{}' (accepted: substep yes|no, reach "
+                 "pair|global|all); give the contact law with pair_coeff I J kn K_N kt K_T e E "
+                 "mu MU nc N_C [cohesion sqrt|dmt|none]",
                  key);
     if (iarg + 1 >= narg)
-      error->all(FLERR, "Pair style cohesive: keyword 'substep' needs a value: yes or no");
-    substep = utils::logical(FLERR, arg[iarg + 1], false, lmp);
+      error->all(FLERR, "Pair style cohesive: keyword '{}' needs a value: {}", key,
+                 key == "substep" ? "yes or no" : "pair, global or all");
+    if (key == "substep") {
+      substep = utils::logical(FLERR, arg[iarg + 1], false, lmp);
+    } else {
+      const std::string val = arg[iarg + 1];
+      if (val == "pair")
+        reach_mode = REACH_PAIR;
+      else if (val == "global")
+        reach_mode = REACH_GLOBAL;
+      else if (val == "all")
+        reach_mode = REACH_ALL;
+      else
+        error->all(FLERR, "Pair style cohesive: unknown reach '{}'; accepted: pair, global, all",
+                   val);
+    }
   }
 }
 

@@ -31,6 +31,10 @@ class PairCohesive : public Pair {
   // energy lost when a contact opens
   enum { DISS_VISCOUS = 0, DISS_FRICTION = 1, DISS_RELEASE = 2, NDISSIPATION = 3 };
 
+  // which apart pairs the sub-step contact time evaluates: those within the
+  // bound of each pair's relative speed, of the fastest atom's speed, or all
+  enum { REACH_PAIR = 0, REACH_GLOBAL = 1, REACH_ALL = 2 };
+
   // per-contact history values, in this order
   enum { HIST_DELTA = 0, HIST_BIRTH = 1, HIST_SLIDING = 2, NHISTORY = 3 };
 
@@ -89,6 +93,9 @@ class PairCohesive : public Pair {
   int substep;       // weight the force of the steps where a contact begins or ends
   int reported;      // version line printed
   class FixCohesiveHistory *fix_history;
+
+  // REACH_*: which apart pairs the sub-step test evaluates (set by settings())
+  int reach_mode = REACH_PAIR;
 
   void allocate();
   template <int NEWTON, int TALLY> void eval();

@@ -98,7 +98,9 @@ CASES = [
      "Numeric index 2 is out of bounds"),
     # --- pair_style
     ("pair_style_arguments", {"pair_style": "pair_style cohesive 1.0"},
-     "Pair style cohesive: unknown keyword '1.0' (accepted: substep yes|no)"),
+     "Pair style cohesive: unknown keyword '1.0' (accepted: substep yes|no, reach pair|global|all)"),
+    ("pair_style_reach", {"pair_style": "pair_style cohesive reach fast"},
+     "Pair style cohesive: unknown reach 'fast'; accepted: pair, global, all"),
     # --- requirements checked at init
     ("dimension_3",
      {"dimension": "dimension 3", "set": "set group all diameter 1.0 density 1.0"},
