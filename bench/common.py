@@ -342,7 +342,7 @@ class Context:
 
     def __init__(self, out: Path, quick: bool, nps: list[int], jobs: int = 1,
                  lmp: str | None = None, mpiexec: str | None = None, timeout: float | None = None,
-                 keep: bool = False, progress: bool = True):
+                 keep: bool = False, progress: bool = True, reuse: bool = False):
         self.out = Path(out).resolve()
         self.out.mkdir(parents=True, exist_ok=True)
         self.runs_dir = self.out / "runs"
@@ -350,6 +350,7 @@ class Context:
         self.nps = nps
         self.jobs = max(1, jobs)
         self.keep = keep
+        self.reuse = reuse
         self.progress = progress
         venv_bin = REPO / ".venv" / "bin"
         self.lmp_bin = lmp or os.environ.get("COHESIVE_LMP") or (
@@ -415,17 +416,30 @@ class Context:
     # ------------------------------------------------------------ LAMMPS
     def lmp(self, name: str, deck: str | Path, variables: dict | None = None, np_: int = 1,
             timeout: float | None = None, log: bool = True) -> Run:
-        """Run ``lmp -in deck`` in ``runs/name`` (emptied first) with -var pairs."""
+        """Run ``lmp -in deck`` in ``runs/name`` (emptied first) with -var pairs.
+
+        With ``reuse`` (driver option --reuse), a run that ended earlier in the
+        same folder with the same command line (run.json written) is not run
+        again: its recorded output, exit code and wall time are returned."""
         workdir = self.runs_dir / name
-        if workdir.exists():
-            shutil.rmtree(workdir)
-        workdir.mkdir(parents=True)
         cmd = [self.lmp_bin, "-in", str(deck), "-nocite",
                "-log", str(workdir / "log.lammps") if log else "none"]
         for key, value in (variables or {}).items():
             cmd += ["-var", str(key), str(value)]
         if np_ > 1:
             cmd = [self.mpiexec, "-n", str(np_)] + cmd
+        if self.reuse and (workdir / "run.json").exists() and (workdir / "command.txt").exists():
+            try:
+                same = (workdir / "command.txt").read_text() == " ".join(cmd) + "\n"
+                done = json.loads((workdir / "run.json").read_text())
+                if same:
+                    return Run(name, workdir, cmd, int(done["returncode"]), float(done["wall"]),
+                               (workdir / "stdout.txt").read_text(), bool(done["timed_out"]))
+            except (OSError, ValueError, KeyError, json.JSONDecodeError):
+                pass
+        if workdir.exists():
+            shutil.rmtree(workdir)
+        workdir.mkdir(parents=True)
         env = dict(os.environ, OMP_NUM_THREADS="1")
         t0 = time.perf_counter()
         timed_out = False
@@ -439,6 +453,7 @@ class Context:
         wall = time.perf_counter() - t0
         (workdir / "stdout.txt").write_text(text)
         (workdir / "command.txt").write_text(" ".join(cmd) + "\n")
+        (workdir / "run.json").write_text(json.dumps({"returncode": rc, "wall": wall, "timed_out": timed_out}))
         return Run(name, workdir, cmd, rc, wall, text, timed_out)
 
     def shear(self, name: str, np_: int = 1, **variables) -> Run:

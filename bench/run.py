@@ -7,7 +7,7 @@
 Runs the selected charts, prints every number as it is measured (with tqdm
 progress bars over the LAMMPS runs), and writes into the output folder
 (default bench/results): one JSON per chart (dt.json, h0.json, size.json,
-stability.json, peer.json), the PNG charts, summary.md (tables to paste into
+stability.json, peer.json, substep.json), the PNG charts, summary.md (tables to paste into
 docs/benchmarks.md), summary.json (driver timings) and runs/ (one folder per
 LAMMPS run: command, stdout, log, the shear deck's summary.json and dumps).
 
@@ -19,6 +19,8 @@ Charts (--only takes a comma-separated list of these names):
   stability     4. stability map, pressure-control gain, localisation
                    (stability.map, stability.gp, stability.localisation)
   peer          5. throughput against LAMMPS's granular pair styles
+  substep       6. sub-step contact time yes/no: mu*, nu, Z and cost over eta, I, dt
+                   (substep.flow), per-step cost (substep.cost), h0-dependence at eta = 30 (substep.h0)
 
 --quick uses tiny parameters (seconds per run); the default is the full
 parameter set of the issue (hours to days of one core: do not start it on a
@@ -38,7 +40,7 @@ from pathlib import Path
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from bench import chart_dt, chart_h0, chart_peer, chart_size, chart_stability  # noqa: E402
+from bench import chart_dt, chart_h0, chart_peer, chart_size, chart_stability, chart_substep  # noqa: E402
 from bench.common import BENCH, Context, write_json  # noqa: E402
 
 CHARTS = {
@@ -47,6 +49,7 @@ CHARTS = {
     "size": (chart_size, []),
     "stability": (chart_stability, ["map", "gp", "localisation"]),
     "peer": (chart_peer, ["throughput", "tts"]),
+    "substep": (chart_substep, ["cost", "flow", "h0"]),
 }
 ALIASES = {"collision": "dt.collision", "gp": "stability.gp", "localisation": "stability.localisation",
            "localization": "stability.localisation", "stability.localization": "stability.localisation",
@@ -88,6 +91,9 @@ def main(argv: list[str] | None = None) -> int:
                          "the throughput chart always runs one at a time)")
     ap.add_argument("--timeout", type=float, help="seconds per LAMMPS run (default 300 quick, 48 h full)")
     ap.add_argument("--lmp", help="LAMMPS binary (default .venv/bin/lmp or $COHESIVE_LMP)")
+    ap.add_argument("--reuse", action="store_true",
+                    help="do not rerun a LAMMPS run that already ended in OUT/runs with the same "
+                         "command line (a driver run stopped and started again); the decks are not compared")
     ap.add_argument("--clean-runs", action="store_true", help="delete OUT/runs at the end")
     ap.add_argument("--no-progress", action="store_true", help="no progress bars")
     args = ap.parse_args(argv)
@@ -95,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     selection = parse_only(args.only)
     nps = [int(x) for x in args.np.split(",") if x.strip()]
     ctx = Context(Path(args.out), args.quick, nps, jobs=args.jobs, lmp=args.lmp,
-                  timeout=args.timeout, progress=not args.no_progress)
+                  timeout=args.timeout, progress=not args.no_progress, reuse=args.reuse)
     mode = "quick" if args.quick else "full"
     load0 = os.getloadavg()
     chosen = ", ".join(f"{c}({'+'.join(sorted(p))})" if p else c for c, p in selection.items())

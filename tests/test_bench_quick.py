@@ -1,10 +1,11 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """The benchmark driver (bench/run.py) in quick mode on a subset of its charts.
 
-Runs ``bench/run.py --quick --only dt.collision,size,stability.gp,peer --np 1``
-(about 40 s of one free core: a dozen collision runs, four small shear-deck
-runs, two prepared states, six continued runs, three whole shear decks for
-the time to solution) and checks that the charts,
+Runs ``bench/run.py --quick --only dt.collision,size,stability.gp,peer,substep --np 1``
+(about 1 min of one free core: a dozen collision runs, four small shear-deck
+runs, three prepared states, a dozen continued runs, three whole shear decks
+for the time to solution, six small shear decks with and without the sub-step
+contact time) and checks that the charts,
 the JSON results and summary.md are written and that the numbers are
 finite.  Nothing is asserted on timings: only that they are positive numbers.
 """
@@ -21,7 +22,7 @@ import pytest
 
 from conftest import REPO
 
-SUBSET = "dt.collision,size,stability.gp,peer"
+SUBSET = "dt.collision,size,stability.gp,peer,substep"
 
 pytest.importorskip("matplotlib")
 pytest.importorskip("tqdm")
@@ -45,14 +46,15 @@ def bench_out(tmp_path_factory):
 
 def test_charts_and_files(bench_out):
     out, stdout = bench_out
-    for name in ("dt_collision.png", "size.png", "gp.png", "peer.png"):
+    for name in ("dt_collision.png", "size.png", "gp.png", "peer.png", "substep.png", "substep_h0.png"):
         path = out / name
         assert path.exists() and path.stat().st_size > 10_000, f"{name} missing or empty"
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    for name in ("dt.json", "size.json", "stability.json", "peer.json", "summary.json", "summary.md"):
+    for name in ("dt.json", "size.json", "stability.json", "peer.json", "substep.json", "summary.json",
+                 "summary.md"):
         assert (out / name).exists(), name
     summary = (out / "summary.md").read_text()
-    for heading in ("## 1.", "## 3.", "## 4.", "## 5."):
+    for heading in ("## 1.", "## 3.", "## 4.", "## 5.", "## 6."):
         assert heading in summary
     # the driver prints the numbers as it goes
     assert "collision gear" in stdout and "atom-steps/s" in stdout
@@ -128,3 +130,31 @@ def test_time_to_solution_numbers(bench_out):
                - tts["best"]["ours"]["timestep"] * 50) < 1e-12, "fast variant must only change dt"
     assert all(finite(x) and x > 0 for x in tts["peer_over"].values())
     assert "time to solution: peer/" in stdout
+
+
+def test_substep_numbers(bench_out):
+    """Chart substep: every (eta, I, h0, dt) case with substep yes and no, the
+    paired differences and the per-step cost of the three variants."""
+    out, stdout = bench_out
+    res = json.loads((out / "substep.json").read_text())
+    assert not res["partial"]
+    p = res["params"]
+    want = {(eta, I, p["h0"], dtf, sub) for eta in p["etas"] for I in p["Is"] for dtf in p["dtfactors"]
+            for sub in p["substeps"]}
+    want |= {(p["h0_eta"], p["h0_I"], h0, dtf, sub) for h0 in p["h0s"] for dtf in p["h0_dtfactors"]
+             for sub in p["h0_substeps"]}
+    got = {(r["eta"], r["I"], r["h0"], r["dtfactor"], r["substep"]) for r in res["runs"]}
+    assert got == want
+    for r in res["runs"]:
+        assert r["ok"], r
+        for key in ("mu_star", "nu", "Z", "wall_per_strain", "atom_steps_per_strain", "loop_ns_per_atom_step"):
+            assert finite(r[key]) and r[key] > 0, (key, r)
+        # the step is tau_c/dtfactor of the run's own h0
+        tauc = math.sqrt((math.pi ** 2 + math.log(0.1) ** 2) * r["h0"] / 4.0)
+        assert r["timestep"] == pytest.approx(tauc / r["dtfactor"], rel=1e-9)
+    assert len(res["pairs"]) == len(want) // 2
+    assert all(finite(d["d_mu_star"]) and finite(d["d_nu"]) for d in res["pairs"])
+    table = res["cost"]["table"]
+    assert {(r["substep"], r["reach"]) for r in table} == {("no", "pair"), ("yes", "pair"), ("yes", "global")}
+    assert all(finite(r["loop_best"]) and r["loop_best"] > 0 for r in table)
+    assert "substep yes - no beyond 2 combined standard errors" in stdout
