@@ -123,6 +123,7 @@ def fmt_pm(x, err, spec: str = ".4f") -> str:
 # ---------------------------------------------------------------- LAMMPS output parsers
 
 LOOP_RE = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
+CPU_RE = re.compile(r"^([0-9.]+)% CPU use with")
 
 
 SECTION_NAMES = ("Pair", "Bond", "Kspace", "Neigh", "Comm", "Output", "Modify", "Other")
@@ -131,13 +132,21 @@ SECTION_NAMES = ("Pair", "Bond", "Kspace", "Neigh", "Comm", "Output", "Modify", 
 def loop_times(text: str) -> list[dict]:
     """Every ``Loop time of T on P procs for S steps with A atoms`` line, with
     the average seconds of each section of the timing breakdown after it
-    (``sections``: {'Pair': s, 'Modify': s, ...}; 'Other' has only an average)."""
+    (``sections``: {'Pair': s, 'Modify': s, ...}; 'Other' has only an average)
+    and the fraction of the loop time the process had a CPU (``cpu``, from
+    ``NN% CPU use``; NaN if not printed): loop time x cpu is the CPU time,
+    which depends much less than the loop time on other jobs of the machine."""
     rows = []
     for line in text.splitlines():
         m = LOOP_RE.match(line.strip())
         if m:
             rows.append({"time": float(m.group(1)), "procs": int(m.group(2)),
-                         "steps": int(m.group(3)), "atoms": int(m.group(4)), "sections": {}})
+                         "steps": int(m.group(3)), "atoms": int(m.group(4)), "sections": {},
+                         "cpu": float("nan")})
+            continue
+        c = CPU_RE.match(line.strip())
+        if c and rows:
+            rows[-1]["cpu"] = 0.01 * float(c.group(1))
             continue
         cells = [c.strip() for c in line.split("|")]
         if rows and len(cells) >= 3 and cells[0] in SECTION_NAMES:
@@ -269,6 +278,9 @@ def block_stats(values: np.ndarray, weights: np.ndarray | None, nblocks: int) ->
 
 # ---------------------------------------------------------------- runs
 
+NOT_RUN = -1000     # returncode of a run that --reuse-only did not start
+
+
 @dataclass
 class Run:
     """Result of one LAMMPS run (never raises)."""
@@ -290,6 +302,8 @@ class Run:
 
     @property
     def failure(self) -> str:
+        if self.returncode == NOT_RUN:
+            return "not run (--reuse-only: no earlier result)"
         if self.timed_out:
             return f"timeout after {self.wall:.0f} s"
         if self.errors:
@@ -342,7 +356,8 @@ class Context:
 
     def __init__(self, out: Path, quick: bool, nps: list[int], jobs: int = 1,
                  lmp: str | None = None, mpiexec: str | None = None, timeout: float | None = None,
-                 keep: bool = False, progress: bool = True, reuse: bool = False):
+                 keep: bool = False, progress: bool = True, reuse: bool = False,
+                 reuse_only: bool = False):
         self.out = Path(out).resolve()
         self.out.mkdir(parents=True, exist_ok=True)
         self.runs_dir = self.out / "runs"
@@ -350,7 +365,8 @@ class Context:
         self.nps = nps
         self.jobs = max(1, jobs)
         self.keep = keep
-        self.reuse = reuse
+        self.reuse = reuse or reuse_only
+        self.reuse_only = reuse_only
         self.progress = progress
         venv_bin = REPO / ".venv" / "bin"
         self.lmp_bin = lmp or os.environ.get("COHESIVE_LMP") or (
@@ -437,6 +453,8 @@ class Context:
                                (workdir / "stdout.txt").read_text(), bool(done["timed_out"]))
             except (OSError, ValueError, KeyError, json.JSONDecodeError):
                 pass
+        if self.reuse_only:
+            return Run(name, workdir, cmd, NOT_RUN, 0.0, "")
         if workdir.exists():
             shutil.rmtree(workdir)
         workdir.mkdir(parents=True)

@@ -94,6 +94,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--reuse", action="store_true",
                     help="do not rerun a LAMMPS run that already ended in OUT/runs with the same "
                          "command line (a driver run stopped and started again); the decks are not compared")
+    ap.add_argument("--reuse-only", action="store_true",
+                    help="as --reuse, and start no LAMMPS run: the charts are made from the runs "
+                         "that ended (the others are reported as not run)")
     ap.add_argument("--clean-runs", action="store_true", help="delete OUT/runs at the end")
     ap.add_argument("--no-progress", action="store_true", help="no progress bars")
     args = ap.parse_args(argv)
@@ -101,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     selection = parse_only(args.only)
     nps = [int(x) for x in args.np.split(",") if x.strip()]
     ctx = Context(Path(args.out), args.quick, nps, jobs=args.jobs, lmp=args.lmp,
-                  timeout=args.timeout, progress=not args.no_progress, reuse=args.reuse)
+                  timeout=args.timeout, progress=not args.no_progress, reuse=args.reuse,
+                  reuse_only=args.reuse_only)
     mode = "quick" if args.quick else "full"
     load0 = os.getloadavg()
     chosen = ", ".join(f"{c}({'+'.join(sorted(p))})" if p else c for c, p in selection.items())
