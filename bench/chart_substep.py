@@ -163,10 +163,7 @@ def run(ctx: Context, p: dict, parts=None) -> dict:
         dt = res["timestep"]
         res["atom_steps_per_strain"] = p["n"] / (I * dt) if dt > 0 else float("nan")
         steps = res.get("production_steps", 0)
-        prod = r.loops[-2:] if res["ok"] else []
-        cpu_time = sum(l["time"] * l["cpu"] for l in prod)
-        res["cpu_per_strain"] = (cpu_time / (steps * I * dt) if steps and dt > 0 else float("nan"))
-        res["cpu_ns_per_atom_step"] = 1e9 * cpu_time / (steps * p["n"]) if steps else float("nan")
+        # (the deck's production runs print no CPU share: `run ... post no`)
         res["loop_ns_per_atom_step"] = (1e9 * res["production_loop"] / (steps * p["n"])
                                         if steps else float("nan"))
         ctx.write(f"  eta={eta:<3g} I={I:<5g} h0={h0:<6g} tau_c/{dtf:<4g} substep {sub:<3}: "
@@ -174,8 +171,7 @@ def run(ctx: Context, p: dict, parts=None) -> dict:
                   f"nu = {fmt_pm(res['nu'], res['nu_err'])}  Z = {fmt_pm(res['Z'], res['Z_err'], '.3f')}  "
                   f"wall/strain = {fmt(res['wall_per_strain'], '.3g')} s  "
                   f"atom-steps/strain = {fmt(res['atom_steps_per_strain'], '.3g')}  "
-                  f"loop {fmt(res['loop_ns_per_atom_step'], '.3g')} ns, CPU "
-                  f"{fmt(res['cpu_ns_per_atom_step'], '.3g')} ns per atom-step"
+                  f"loop {fmt(res['loop_ns_per_atom_step'], '.3g')} ns per atom-step"
                   + ("" if res["ok"] else f"  FAILED: {res['failure']}"))
         with lock:
             done.append(res)
@@ -220,7 +216,7 @@ def assemble(runs: list[dict], p: dict, parts, partial: bool) -> dict:
         for key in ("mu_star", "nu", "Z"):
             d["d_" + key] = r[key] - o[key]
             d["d_" + key + "_err"] = math.hypot(r[key + "_err"], o[key + "_err"])
-        for key in ("wall_per_strain", "cpu_per_strain", "loop_ns_per_atom_step"):
+        for key in ("wall_per_strain", "loop_ns_per_atom_step"):
             d["ratio_" + key] = r[key] / o[key] if o[key] and o[key] > 0 else float("nan")
         pairs.append(d)
     return {"params": p, "parts": sorted(parts), "partial": partial, "runs": runs, "pairs": pairs}
@@ -236,8 +232,7 @@ def verdict_lines(res: dict) -> list[str]:
         out.append(f"eta={d['eta']:g} I={d['I']:g} h0={d['h0']:g} tau_c/{d['dtfactor']:g}: "
                    f"yes - no: d mu* = {d['d_mu_star']:+.4f} +- {d['d_mu_star_err']:.4f}, "
                    f"d nu = {d['d_nu']:+.4f} +- {d['d_nu_err']:.4f}, d Z = {d['d_Z']:+.3f}; "
-                   f"per strain yes/no: wall {fmt(d['ratio_wall_per_strain'], '.3f')}, "
-                   f"CPU {fmt(d['ratio_cpu_per_strain'], '.3f')}")
+                   f"wall per strain yes/no {fmt(d['ratio_wall_per_strain'], '.3f')}")
     out.append(f"substep yes - no beyond 2 combined standard errors in mu* or nu: {len(big)} of "
                f"{len(res['pairs'])} pairs"
                + (": " + ", ".join(f"eta={d['eta']:g} I={d['I']:g} h0={d['h0']:g} tau_c/{d['dtfactor']:g}"
@@ -273,8 +268,8 @@ def plot_flow(ctx: Context, res: dict):
             for c, key in enumerate(("mu_star", "nu", "Z")):
                 ax[row][c].errorbar(eta, [r[key] for r in rs], yerr=[r[key + "_err"] for r in rs],
                                     fmt=mk + ls, color=col, capsize=3, label=lab)
-            ax[row][3].semilogy(eta, [r["cpu_per_strain"] for r in rs], mk + ls, color=col, label=lab)
-        for c, lab in enumerate(("mu*", "nu", "Z", "CPU s per unit strain")):
+            ax[row][3].semilogy(eta, [r["wall_per_strain"] for r in rs], mk + ls, color=col, label=lab)
+        for c, lab in enumerate(("mu*", "nu", "Z", "wall s per unit strain (shared machine)")):
             ax[row][c].set_ylabel(lab)
             ax[row][c].set_xlabel("eta")
             ax[row][c].set_title(f"I = {I:g}", fontsize=9)
@@ -303,8 +298,8 @@ def plot_h0(ctx: Context, res: dict):
                            fmt=mk + ls, color=col, capsize=3, label=lab)
             ax[1].errorbar(h0, [r["nu"] for r in rs], yerr=[r["nu_err"] for r in rs],
                            fmt=mk + ls, color=col, capsize=3, label=lab)
-            ax[2].loglog(h0, [r["cpu_per_strain"] for r in rs], mk + ls, color=col, label=lab)
-    for a, lab in zip(ax, ("mu*", "nu", "CPU s per unit strain")):
+            ax[2].loglog(h0, [r["wall_per_strain"] for r in rs], mk + ls, color=col, label=lab)
+    for a, lab in zip(ax, ("mu*", "nu", "wall s per unit strain (shared machine)")):
         a.set_xscale("log")
         a.set_xlabel("h0 = P/(kn d)")
         a.set_ylabel(lab)
@@ -321,22 +316,21 @@ def summary_md(res: dict) -> str:
         rows.append([fmt(r["eta"], "g"), fmt(r["I"], "g"), fmt(r["h0"], "g"), f"τ_c/{r['dtfactor']:g}",
                      r["substep"], fmt_pm(r["mu_star"], r["mu_star_err"]), fmt_pm(r["nu"], r["nu_err"]),
                      fmt_pm(r["Z"], r["Z_err"], ".3f"), fmt(r["atom_steps_per_strain"], ".3g"),
-                     fmt(r["wall_per_strain"], ".3g"), fmt(r.get("cpu_per_strain"), ".3g"),
-                     "ok" if r["ok"] else r["failure"][:60]])
+                     fmt(r["wall_per_strain"], ".3g"), "ok" if r["ok"] else r["failure"][:60]])
     prow = []
     for d in sorted(res["pairs"], key=lambda d: (-d["I"], d["eta"], -d["h0"], d["dtfactor"])):
         prow.append([fmt(d["eta"], "g"), fmt(d["I"], "g"), fmt(d["h0"], "g"), f"τ_c/{d['dtfactor']:g}",
                      fmt_pm(d["d_mu_star"], d["d_mu_star_err"]), fmt_pm(d["d_nu"], d["d_nu_err"]),
-                     fmt_pm(d["d_Z"], d["d_Z_err"], ".3f"), fmt(d["ratio_wall_per_strain"], ".3f"),
-                     fmt(d["ratio_cpu_per_strain"], ".3f")])
+                     fmt_pm(d["d_Z"], d["d_Z_err"], ".3f"), fmt(d["ratio_wall_per_strain"], ".3f")])
     out = ["## 6. Sub-step contact time", "",
-           f"n = {p['n']}, production strain {p['strain']:g}, gear; cost of the production: atom-steps, "
-           "wall s and CPU s (loop time x the process's CPU share) per unit strain" +
+           f"n = {p['n']}, production strain {p['strain']:g}, gear; cost of the production: atom-steps "
+           "and wall s per unit strain (the wall time depends on the other jobs of the machine; the "
+           "per-step CPU cost of the two models is the table of part cost)" +
            (" (partial: the driver was stopped before every run ended)" if res.get("partial") else ""), "",
            md_table(["η", "I", "h0", "dt", "substep", "μ*", "ν", "Z", "atom-steps / strain",
-                     "wall s / strain", "CPU s / strain", "run"], rows), "",
+                     "wall s / strain", "run"], rows), "",
            "Paired differences substep yes − no:", "",
-           md_table(["η", "I", "h0", "dt", "Δμ*", "Δν", "ΔZ", "wall yes/no", "CPU yes/no"], prow), ""]
+           md_table(["η", "I", "h0", "dt", "Δμ*", "Δν", "ΔZ", "wall yes/no"], prow), ""]
     out += ["- " + line for line in verdict_lines(res)[-1:]]
     out.append("")
     cost = res.get("cost")
