@@ -57,7 +57,7 @@ create_box      1 box
 set             group all density/disc {rho}
 velocity        all set 0.0 0.0 0.0
 {velocities}
-pair_style      cohesive
+pair_style      cohesive substep yes
 pair_coeff      1 1 kn {kn} kt {kt} e {e} mu 0.0 nc 0.0 cohesion none
 neighbor        0.2 bin
 neigh_modify    delay 0 every 1 check yes

@@ -427,7 +427,8 @@ template <int NEWTON, int TALLY> void PairCohesive::eval()
 
 void PairCohesive::settings(int narg, char **arg)
 {
-  substep = 1;
+  // default: the paper's law, sampled once per step (chart 6 of docs/benchmarks.md)
+  substep = 0;
   reach_mode = REACH_PAIR;
   for (int iarg = 0; iarg < narg; iarg += 2) {
     const std::string key = arg[iarg];

@@ -73,5 +73,5 @@ pair_style      cohesive
 pair_coeff      * * kn 1e4 kt 5e3 e 0.1 mu 0.4 nc 1
 run             0
 """, tmp_path)
-    assert f"pair style cohesive (lammps-cohesive {_version_of_sources()}): substep yes" \
+    assert f"pair style cohesive (lammps-cohesive {_version_of_sources()}): substep no" \
         in run.stdout

@@ -55,7 +55,11 @@ def cohesive(tmp_path_factory):
     """Bo_g = 100, H ~ 33 d: at 35 degrees the base layers flow under a plug
     (from rest, slopes below ~30 degrees do not flow at all)."""
     out = tmp_path_factory.mktemp("chute_bog100")
-    summary = run_chute(out, theta=35, Bog=100, n=600, L=20, h0=1e-3, block=5, time=50)
+    # substep yes: the model this flow was measured with (with the decks'
+    # default substep no the plug's edge layers shear at 1.2-1.3 times the
+    # plug threshold)
+    summary = run_chute(out, theta=35, Bog=100, n=600, L=20, h0=1e-3, block=5, time=50,
+                        substep="yes")
     return out, summary, chute.analyze_run(out)
 
 

@@ -33,9 +33,10 @@ of the phase the error is then a step function (it jumps when one step more
 or less falls inside the contact, and hardly varies otherwise) whose jump,
 ``max - min`` over the phases, is ``~ zeta dt / m_ij`` for any integrator; with
 Gear at ``tau_c/50`` it is -1.9 % or +4.7 %, which no step-sampled scheme could
-bring within 1 % for every phase (that needs a jump below 2 %).  The default
-``substep yes`` weights the force of the steps in which a contact begins or
-ends by the fraction of the step in contact, which removes that O(dt) term:
+bring within 1 % for every phase (that needs a jump below 2 %).  The
+sub-step contact time (``substep yes``) weights the force of the steps in
+which a contact begins or ends by the fraction of the step in contact, which
+removes that O(dt) term:
 measured with Gear, 0.03 % to 0.09 % at ``tau_c/50``, decreasing about as
 dt^2; velocity Verlet stays near -5.7 % at ``tau_c/50`` (O(dt): it evaluates
 the dashpot with the half-step velocity).  A Python transcription of the
@@ -43,14 +44,15 @@ Gear recurrence (textbook Nordsieck form, forces at the predicted positions
 and velocities, either law) reproduces the LAMMPS errors to 1e-12, so these
 numbers are the algorithm's, not a slip in the C++.
 
-Assertions (as issue 3 states them, not loosened), with the default pair
-style: at ``dt = tau_c/50`` the Gear error is below 1 % for *every* onset
+Assertions (as issue 3 states them, not loosened), with ``pair_style
+cohesive substep yes`` (the default is the paper's ``substep no`` since
+chart 6 of docs/benchmarks.md; these tests are about the sub-step model): at ``dt = tau_c/50`` the Gear error is below 1 % for *every* onset
 phase (a collision in a flow has an arbitrary phase, so a criterion met for
 one lucky gap only would mean nothing), and the error envelope
 ``max_phase |e_meas/e - 1|`` decreases from ``tau_c/50`` to ``tau_c/100`` to
 ``tau_c/200``.  Printed (``pytest -s``): the errors of gear/sphere and
 nve/sphere (velocity Verlet) at ``tau_c/20, /50, /100, /200`` for every phase,
-with the default law and, if the plugin has the keyword, with
+with ``substep yes`` and, if the plugin has the keyword, with
 ``substep no``.
 
 2. Elastic collision (``e = 1``, ``mu = 0``, ``nc = 0``)
@@ -191,7 +193,7 @@ def zeta(e: float, m_ij: float = M_IJ) -> float:
 
 
 def pairs_deck(pairs, fix: str, dt: float, nsteps: int, coeffs: str, every: int = 1,
-               ntypes: int = 1, pair_style: str = "cohesive") -> str:
+               ntypes: int = 1, pair_style: str = "cohesive substep yes") -> str:
     """Deck with independent head-on pairs along x, pair k at y = 3k.
 
     ``pairs``: (centre distance, relative velocity v2 - v1 along x, type);
@@ -233,7 +235,7 @@ def _columns(frames, name):
 # 1 and 2: collisions
 
 
-def collide(workdir, integrator: str, e: float, n: int, pair_style: str = "cohesive") -> dict:
+def collide(workdir, integrator: str, e: float, n: int, pair_style: str = "cohesive substep yes") -> dict:
     """NPHASES head-on collisions at dt = tau_c(e)/n; errors per phase."""
     dt = tau_c(e) / n
     t_c = math.sqrt(M_IJ * (math.pi ** 2 + math.log(e) ** 2) / KN)
@@ -274,7 +276,7 @@ def collisions(tmp_path_factory):
             res[integrator, 0.1, n] = collide(work / f"{integrator}_e0.1_N{n}",
                                               integrator, 0.1, n)
         res[integrator, 1.0, 50] = collide(work / f"{integrator}_e1_N50", integrator, 1.0, 50)
-    _print_restitution("pair_style cohesive (default)", res)
+    _print_restitution("pair_style cohesive substep yes", res)
 
     # for information: the step-sampled law of the paper (substep no), if this
     # build of the plugin has the keyword
