@@ -5,8 +5,8 @@ A flip changes the tilt by one cell length: an atom's fractional x
 coordinate moves by up to a whole cell, across any number of sub-domains of
 its row.  fix shear/dilate migrates atoms through intermediate tilts, one
 neighbour-to-neighbour exchange each.  From the dense sheared packing of
-test_cell_equivalence (200 disks, h0 = 1e-3), sheared at gamma_dot = 2 at nearly constant height
-(g_p = 1e4) so that a flip comes every ~1000 steps, 1300 steps through two flips must give
+test_cell_equivalence (200 disks, h0 = 1e-3), sheared at gamma_dot = 3 at nearly constant height
+(g_p = 1e4) so that a flip comes every ~700 steps, 850 steps through two flips must give
 the same final state on 1 rank and on 4 x 1, 2 x 2, 3 x 2 grids and
 LAMMPS's own choice for 3 ranks, to 1e-9 relative (positions on the cell
 length, velocities and Gear derivatives on their largest magnitude), with
@@ -26,10 +26,10 @@ TOL = 1e-9
 
 FAST = """
 unfix           cell
-fix             cell all shear/dilate biperiodic pressure 1.0 rate 2.0 gp 1.0e4
+fix             cell all shear/dilate biperiodic pressure 1.0 rate 3.0 gp 1.0e4
 thermo_style    custom step atoms xy f_cell[5]
 thermo          100
-run             1300
+run             850
 """
 
 
