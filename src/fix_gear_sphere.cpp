@@ -15,7 +15,10 @@
    with (c0, c1, c2, c3) = (1/6, 5/6, 1, 1/3).  The same scheme advances
    the rotation rate omega_z with the torque and I = m r^2/2 (disks); the
    orientation angle is not needed by the contact law and not stored.
-   The corrector multiplies by 1/m and 1/I kept per atom: computed at setup
+   The corrector multiplies by 1/m and divides by I kept per atom (the same
+   operations as from the masses and radii, so the same round-off; a
+   product by 1/I would differ in the last bit, and dense flows amplify
+   that into other trajectories of the fragile tests): computed at setup
    and after every neighbour build (atoms exchanged, sorted, created or
    deleted), carried with the atom by copy_arrays and pack/unpack_exchange;
    with a fix adapt (masses or radii changing during a run) it divides.
@@ -47,8 +50,8 @@ static constexpr int MAXSKIP = 50;
 /* ---------------------------------------------------------------------- */
 
 FixGearSphere::FixGearSphere(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), deriv(nullptr), primed(nullptr), unprimed(1), inverse(nullptr), varmass(0),
-    safety(0.0), armed(0), skipping(0), boxknown(0), nskipped(0), nevaluated(0)
+    Fix(lmp, narg, arg), deriv(nullptr), primed(nullptr), unprimed(1), massprop(nullptr),
+    varmass(0), safety(0.0), armed(0), skipping(0), boxknown(0), nskipped(0), nevaluated(0)
 {
   // Gear's coefficients for the 4-value scheme of second-order equations
   corrector[0] = 1.0 / 6.0;
@@ -114,7 +117,7 @@ FixGearSphere::~FixGearSphere()
   atom->delete_callback(id, Atom::RESTART);
   memory->destroy(deriv);
   memory->destroy(primed);
-  memory->destroy(inverse);
+  memory->destroy(massprop);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -147,7 +150,7 @@ void FixGearSphere::init()
                  atom->tag[i]);
 
   // fix adapt (diameter, mass) changes masses and radii between neighbour
-  // builds: the precomputed inverses would go stale
+  // builds: the precomputed 1/m and I would go stale
   varmass = 0;
   for (const auto &ifix : modify->get_fix_list())
     if (utils::strmatch(ifix->style, "^adapt")) varmass = 1;
@@ -177,7 +180,7 @@ void FixGearSphere::init()
 void FixGearSphere::setup(int /*vflag*/)
 {
   // masses and radii may have changed since the last run (set, read_restart)
-  compute_inverse();
+  compute_massprop();
   const int *mask = atom->mask;
   for (int i = 0; i < atom->nlocal; i++)
     if ((mask[i] & groupbit) && !primed[i]) start_derivatives(i);
@@ -186,12 +189,12 @@ void FixGearSphere::setup(int /*vflag*/)
 
 /* ----------------------------------------------------------------------
    after a neighbour build the local atoms are those exchanged, sorted,
-   created or deleted in this step: their inverses are recomputed
+   created or deleted in this step: their 1/m and I are recomputed
 ------------------------------------------------------------------------- */
 
 void FixGearSphere::post_neighbor()
 {
-  compute_inverse();
+  compute_massprop();
   if (safety > 0.0) {
     // the margin is full again: plan the next check from the next step on
     domain->box_corners();
@@ -211,13 +214,18 @@ void FixGearSphere::setup_post_neighbor()
   boxknown = 0;
 }
 
-// the deck's 'delay 0' again after a run
+// the deck's 'delay 0' again after a run (a run continued without setup
+// measures the margin in its first step)
 void FixGearSphere::post_run()
 {
-  if (safety > 0.0) {
-    neighbor->delay = 0;
-    skipping = 0;
+  if (safety <= 0.0) return;
+  // checks skipped up to the end of the run: was the margin kept?
+  if (skipping) {
+    double unused[3];
+    if (measure_margin(unused) <= 0.0) neighbor->ndanger++;
   }
+  neighbor->delay = 0;
+  skipping = 0;
 }
 
 /* ----------------------------------------------------------------------
@@ -236,19 +244,15 @@ void FixGearSphere::post_run()
    after skipped checks counts as a dangerous build.
 ------------------------------------------------------------------------- */
 
-void FixGearSphere::plan_neighbor_check()
+// the margin left before LAMMPS's trigger (all ranks); also the largest
+// speed and acceleration and the box part (c1 + c2)/2 of the trigger
+double FixGearSphere::measure_margin(double *vmax_amax_box)
 {
-  // a fix (shear/dilate at a flip, deform ...) forces a build in this step:
-  // nothing to plan, post_neighbor() starts afresh
-  for (const auto &ifix : modify->get_fix_list())
-    if (ifix->force_reneighbor && ifix->next_reneighbor == update->ntimestep) return;
-
   const double *__restrict x = atom->x[0];
   const double *__restrict v = atom->v[0];
   const double *__restrict d = deriv[0];
   const double *__restrict xh = neighbor->get_xhold()[0];
   const int nlocal = atom->nlocal;
-  const double dt = update->dt;
 
   double local[3] = {0.0, 0.0, 0.0};    // max |x - xhold|^2, |v|^2, |a|^2
   for (int i = 0; i < nlocal; i++) {
@@ -264,9 +268,12 @@ void FixGearSphere::plan_neighbor_check()
   double global[3];
   MPI_Allreduce(local, global, 3, MPI_DOUBLE, MPI_MAX, world);
   nevaluated++;
+  vmax_amax_box[0] = sqrt(global[1]);
+  vmax_amax_box[1] = sqrt(global[2]);
 
   // LAMMPS's trigger: (skin - c1 - c2)/2 with the two largest corner
-  // displacements since the build (box_corners() is current: see below)
+  // displacements since the build
+  domain->box_corners();
   double c1 = 0.0, c2 = 0.0;
   for (int c = 0; c < 8; c++) {
     const double dx = domain->corners[c][0] - corners_hold[c][0];
@@ -279,17 +286,30 @@ void FixGearSphere::plan_neighbor_check()
     } else if (dc > c2)
       c2 = dc;
   }
-  const double cbox = 0.5 * (c1 + c2);
+  vmax_amax_box[2] = 0.5 * (c1 + c2);
+  return 0.5 * neighbor->skin - vmax_amax_box[2] - sqrt(global[0]);
+}
+
+void FixGearSphere::plan_neighbor_check()
+{
+  // a fix (shear/dilate at a flip, deform ...) forces a build in this step:
+  // nothing to plan, post_neighbor() starts afresh
+  for (const auto &ifix : modify->get_fix_list())
+    if (ifix->force_reneighbor && ifix->next_reneighbor == update->ntimestep) return;
+
+  double global[3];
+  const double margin = measure_margin(global);
+  const double cbox = global[2];
   const int ago = neighbor->ago;    // steps since the build, before this step
-  const double margin = 0.5 * neighbor->skin - cbox - sqrt(global[0]);
+  const double dt = update->dt;
   if (margin <= 0.0) {
     if (skipping) neighbor->ndanger++;
     neighbor->delay = 0;
     armed = skipping = 0;
     return;
   }
-  const double vmax = sqrt(global[1]);
-  const double amax = sqrt(global[2]);
+  const double vmax = global[0];
+  const double amax = global[1];
   // the box: its rate in the last step, or its mean rate since the build
   const double boxrate = MAX(boxstep, ago > 0 ? cbox / ago : 0.0) / dt;
   // largest tau with (vmax + 2 boxrate) tau + amax tau^2 / 2 <= safety margin:
@@ -314,27 +334,32 @@ void FixGearSphere::plan_neighbor_check()
   }
 }
 
-// 1/m and 1/I = 1/(m r^2 / 2) of atom i or of all local atoms (0 for mass
-// or radius 0: init() rejects such atoms in the group)
-void FixGearSphere::set_inverse(int i)
+// 1/m and I = m r^2 / 2 of atom i or of all local atoms (1/m = 0 for mass 0:
+// init() rejects atoms of radius 0 in the group)
+void FixGearSphere::set_massprop(int i)
 {
+  // the fix may be defined with another atom style: init() rejects it
+  if (!atom->rmass_flag || !atom->radius_flag) {
+    massprop[i][0] = massprop[i][1] = 0.0;
+    return;
+  }
   const double m = atom->rmass[i];
   const double r = atom->radius[i];
-  inverse[i][0] = m > 0.0 ? 1.0 / m : 0.0;
-  inverse[i][1] = (m > 0.0 && r > 0.0) ? 1.0 / (0.5 * m * r * r) : 0.0;
+  massprop[i][0] = m > 0.0 ? 1.0 / m : 0.0;
+  massprop[i][1] = 0.5 * m * r * r;
 }
 
-void FixGearSphere::compute_inverse()
+void FixGearSphere::compute_massprop()
 {
   const double *__restrict rmass = atom->rmass;
   const double *__restrict radius = atom->radius;
-  double *__restrict inv = inverse[0];
+  double *__restrict mp = massprop[0];
   const int nlocal = atom->nlocal;
   for (int i = 0; i < nlocal; i++) {
     const double m = rmass[i];
     const double r = radius[i];
-    inv[2 * i] = m > 0.0 ? 1.0 / m : 0.0;
-    inv[2 * i + 1] = (m > 0.0 && r > 0.0) ? 1.0 / (0.5 * m * r * r) : 0.0;
+    mp[2 * i] = m > 0.0 ? 1.0 / m : 0.0;
+    mp[2 * i + 1] = 0.5 * m * r * r;
   }
 }
 
@@ -440,8 +465,8 @@ void FixGearSphere::final_integrate()
   }
 }
 
-// INVERSE: 1/m and 1/I from inverse[][], else from the current masses and radii
-template <bool ALL, bool INVERSE> void FixGearSphere::corrector_step()
+// PRECOMP: 1/m and I from massprop[][], else from the current masses and radii
+template <bool ALL, bool PRECOMP> void FixGearSphere::corrector_step()
 {
   const double *__restrict f = atom->f[0];
   const double *__restrict torque = atom->torque[0];
@@ -449,7 +474,7 @@ template <bool ALL, bool INVERSE> void FixGearSphere::corrector_step()
   double *__restrict v = atom->v[0];
   double *__restrict omega = atom->omega[0];
   double *__restrict d = deriv[0];
-  const double *__restrict inv = inverse[0];
+  const double *__restrict mp = massprop[0];
   const double *__restrict rmass = atom->rmass;
   const double *__restrict radius = atom->radius;
   const int *mask = atom->mask;
@@ -464,11 +489,11 @@ template <bool ALL, bool INVERSE> void FixGearSphere::corrector_step()
   for (int i = 0; i < nlocal; i++) {
     if (!ALL && !(mask[i] & groupbit)) continue;
     double *__restrict di = d + NDERIV * i;
-    const double minv = INVERSE ? inv[2 * i] : 1.0 / rmass[i];
-    const double iinv = INVERSE ? inv[2 * i + 1] : 1.0 / (0.5 * rmass[i] * radius[i] * radius[i]);
+    const double minv = PRECOMP ? mp[2 * i] : 1.0 / rmass[i];
+    const double inertia = PRECOMP ? mp[2 * i + 1] : 0.5 * rmass[i] * radius[i] * radius[i];
     const double ex = f[3 * i] * minv - di[AX];
     const double ey = f[3 * i + 1] * minv - di[AY];
-    const double ew = torque[3 * i + 2] * iinv - di[ALPHA];
+    const double ew = torque[3 * i + 2] / inertia - di[ALPHA];
     x[3 * i] += kx * ex;
     x[3 * i + 1] += kx * ey;
     v[3 * i] += kv * ex;
@@ -528,7 +553,7 @@ void FixGearSphere::grow_arrays(int nmax)
 {
   memory->grow(deriv, nmax, NDERIV, "gear/sphere:deriv");
   memory->grow(primed, nmax, "gear/sphere:primed");
-  memory->grow(inverse, nmax, 2, "gear/sphere:inverse");
+  memory->grow(massprop, nmax, 2, "gear/sphere:massprop");
   array_atom = deriv;
 }
 
@@ -536,8 +561,8 @@ void FixGearSphere::copy_arrays(int i, int j, int /*delflag*/)
 {
   memcpy(deriv[j], deriv[i], NDERIV * sizeof(double));
   primed[j] = primed[i];
-  inverse[j][0] = inverse[i][0];
-  inverse[j][1] = inverse[i][1];
+  massprop[j][0] = massprop[i][0];
+  massprop[j][1] = massprop[i][1];
 }
 
 void FixGearSphere::set_arrays(int i)
@@ -545,7 +570,7 @@ void FixGearSphere::set_arrays(int i)
   for (int k = 0; k < NDERIV; k++) deriv[i][k] = 0.0;
   primed[i] = 0;
   unprimed = 1;
-  set_inverse(i);
+  set_massprop(i);
 }
 
 int FixGearSphere::pack_exchange(int i, double *buf)
@@ -560,7 +585,7 @@ int FixGearSphere::unpack_exchange(int nlocal, double *buf)
   for (int k = 0; k < NDERIV; k++) deriv[nlocal][k] = buf[k];
   primed[nlocal] = static_cast<int>(buf[NDERIV]);
   if (!primed[nlocal]) unprimed = 1;
-  set_inverse(nlocal);    // the atom style has unpacked its mass and radius
+  set_massprop(nlocal);    // the atom style has unpacked its mass and radius
   return NDERIV + 1;
 }
 

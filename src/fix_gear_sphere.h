@@ -56,9 +56,9 @@ class FixGearSphere : public Fix {
   double **deriv;         // [nmax][NDERIV]: acceleration and its time derivative
   int *primed;            // 1 once an atom's derivatives hold the state of a step
   int unprimed;           // an atom may have primed = 0: initial_integrate() looks
-  double **inverse;       // [nmax][2]: 1/m and 1/I = 2/(m r^2) of the local atoms
+  double **massprop;      // [nmax][2]: 1/m and I = m r^2/2 of the local atoms
   int varmass;            // a fix (adapt) may change masses or radii during a run:
-                          // the corrector divides instead of using inverse[][]
+                          // the corrector takes them instead of massprop[][]
 
   // adaptive neighbour check (keyword neighcheck): LAMMPS's distance check is
   // skipped while the atoms and the box cannot have used up the skin
@@ -74,10 +74,11 @@ class FixGearSphere : public Fix {
 
   void start_derivatives(int);
   void plan_neighbor_check();
-  void compute_inverse();
-  void set_inverse(int);
+  double measure_margin(double *);
+  void compute_massprop();
+  void set_massprop(int);
   template <bool ALL> void predictor();
-  template <bool ALL, bool INVERSE> void corrector_step();
+  template <bool ALL, bool PRECOMP> void corrector_step();
 };
 
 }    // namespace LAMMPS_NS

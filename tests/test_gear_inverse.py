@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""fix gear/sphere keeps 1/m and 1/I per atom: they must follow every change
+"""fix gear/sphere keeps 1/m and I per atom: they must follow every change
 of an atom's mass and radius and every move of an atom in memory.
 
 Gear's corrector sets the acceleration to a_p + c2 (f/m - a_p) with c2 = 1, so

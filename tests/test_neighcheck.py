@@ -98,6 +98,35 @@ def test_same_trajectory_as_every_step_check(sheared, tmp_path):
     assert dpos < TOL and dvel < TOL
 
 
+def test_runs_without_setup_continue_the_plan(sheared, tmp_path):
+    """`run 200` + `run 200 pre no` (the decks' blocks) in the pressure-controlled
+    cell of fix shear/dilate: with neighcheck the trajectory and the builds
+    of the same runs with the every-step check, no dangerous build.  (fix
+    deform does not continue across `pre no`: its box jumps at the split.)"""
+    deck = CONTINUE.replace("fix             cell all deform 1 xy erate 0.1 remap v flip yes",
+                            "fix             cell all shear/dilate biperiodic pressure 1.0 rate 0.1")
+    deck = deck.replace("run             ${steps}", "run 200\nrun 200 pre no")
+    runs, finals = [], []
+    for name, keyword in (("plain", ""), ("nc", "neighcheck 0.5")):
+        runs.append(run_lammps(deck, tmp_path / name,
+                               variables={"restart": sheared, "keyword": keyword}))
+        finals.append(read_dump_frames(tmp_path / name / "final.dump")[0])
+    ref, other = finals
+    box_x = ref["box"][0][1] - ref["box"][0][0]
+    dpos = max(np.max(np.abs(ref["xu"] - other["xu"])),
+               np.max(np.abs(ref["yu"] - other["yu"]))) / box_x
+    # a run without setup keeps counting the builds of the run before
+    builds = [int(re.findall(r"Neighbor list builds = (\d+)", r.stdout)[-1]) for r in runs]
+    dangerous = [int(re.findall(r"Dangerous builds = (\d+)", r.stdout)[-1]) for r in runs]
+    skipped = runs[1].printed("COUNTS")[0][0]
+    print(f"run 200 + run 200 pre no: builds {builds}, {skipped:.0f} checks skipped, "
+          f"dpos {dpos:.1e}")
+    assert dangerous == [0, 0]
+    assert builds[0] == builds[1]
+    assert skipped > 0.8 * 400
+    assert dpos < TOL
+
+
 @pytest.mark.mpi
 def test_two_ranks_same_trajectory(sheared, tmp_path):
     """2 ranks with neighcheck against 1 rank with the every-step check: the
