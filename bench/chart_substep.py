@@ -270,6 +270,8 @@ def plot_flow(ctx: Context, res: dict):
                                     fmt=mk + ls, color=col, capsize=3, label=lab)
             ax[row][3].semilogy(eta, [r["wall_per_strain"] for r in rs], mk + ls, color=col, label=lab)
         for c, lab in enumerate(("mu*", "nu", "Z", "wall s per unit strain (shared machine)")):
+            ax[row][c].set_xticks(p["etas"])
+            ax[row][c].set_xlim(min(p["etas"]) - 5, max(p["etas"]) + 5)
             ax[row][c].set_ylabel(lab)
             ax[row][c].set_xlabel("eta")
             ax[row][c].set_title(f"I = {I:g}", fontsize=9)
