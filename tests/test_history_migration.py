@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import PACKING_200, read_dump_frames, run_lammps
+from conftest import DECK_2D, PACKING_200, read_dump_frames, run_lammps
 
 PREP = PACKING_200.replace("KN_VALUE", "1.0e3") + """
 fix             move all gear/sphere
@@ -40,14 +40,7 @@ run             40000
 write_data      prep.data nocoeff
 """
 
-HEAD = """
-units           lj
-dimension       2
-atom_style      sphere
-atom_modify     map array
-boundary        p p p
-comm_modify     vel yes
-newton          on
+HEAD = DECK_2D + """
 PROCESSORS
 read_data       prep.data
 variable        kn equal 1.0e3
