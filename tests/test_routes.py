@@ -5,8 +5,8 @@ a couple of minutes: h0 = 1e-4, eta = 0, I = 0.1.
 
 - point 5: the project's route (fix gear/sphere + fix shear/dilate
   biperiodic) and LAMMPS's own (fix nve/sphere disc + fix deform/pressure)
-  give mu* within 3 % and nu within 0.005 (a systematic difference of 2-3 %
-  in mu* remains, larger than the statistical error: see the test);
+  give the same mu* within twice their combined spread and nu within 0.005
+  (no systematic difference between the routes is measurable: see the test);
 - point 4: the bulk of a cell sheared between rough walls (5 layers excluded
   near each wall) has the mu* of the bi-periodic cell at the same local
   inertial number within the same bound.
@@ -51,19 +51,35 @@ def _agree(a, b, key):
 
 
 def test_lammps_route_gives_the_same_state(project, tmp_path_factory):
-    """Within 3 % in mu* and 0.005 in nu, not within the statistical error:
-    re-measured in three pairs of runs (n = 400, strain 20), LAMMPS's route
-    gives mu* 0.388, 0.388 against 0.396 and 0.402 (Gear) and 0.399 (Verlet)
-    on the project's cell, +-0.003 each, and nu 0.7856 against 0.7830 +-0.0006:
-    a systematic difference of 2-3 % in mu* and 0.3 % in nu that the
-    integrator does not explain (the Verlet run is on the project's side).
-    Its cause is open: LAMMPS's fix deform/pressure controls the contact
-    pressure only and has the remap v defect of this release (README)."""
+    """mu* within twice the combined run-to-run spread, nu within 0.005.
+
+    The pressure each route controls differs: fix shear/dilate (kinetic yes)
+    the contact + kinetic (Sxx + Syy)/2, fix deform/pressure (y, press stress)
+    the contact Syy; mu* = S/P and I_local use the contact P on both. Measured
+    over 5 seeds (2026, 11-14; n = 400, strain 20, means +- standard errors
+    over the seeds): mu* 0.3969 +- 0.0011 (project, kinetic yes), 0.3967 +-
+    0.0014 (kinetic no, the contact pressure controlled as on LAMMPS's route),
+    0.3962 +- 0.0018 and 0.3961 +- 0.0011 (the same with Verlet), LAMMPS's
+    route 0.3943 +- 0.0021: project - LAMMPS = 0.0026 +- 0.0024, no
+    systematic difference (the pressure definition changes mu* by 0.0002 +-
+    0.0018, the integrator by 0.0007 +- 0.0021; I_local 0.1006, 0.1001 and
+    0.0999). The 2-3 % once recorded here was the scatter of single pairs: at
+    seed 2026 the pair is 0.4005 against 0.3880 (each 1.4 standard deviations
+    of its route from its mean), at seed 11 0.3961 against 0.3985. The
+    spread over seeds (0.0025 project, 0.0046 LAMMPS) is 0.9 and 1.5 times
+    the runs' block errors (about 2 in docs/reproduction.md), so the bound is
+    2 x 2 x the combined block error."""
     lammps = _run(tmp_path_factory, "lammps", "shear.in", n=400, strain=20, route="lammps")
     assert project["integrator"] == "gear" and lammps["integrator"] == "verlet"
-    _agree(project, lammps, "mu_star")      # printed: the statistical comparison
+    print(f"controlled pressure over P: {project['P0_over_P']:.4f} (contact + kinetic) vs "
+          f"contact {lammps['P0_over_P']:.4f}; I_local {project['I_local']:.4f} vs "
+          f"{lammps['I_local']:.4f}")
+    _agree(project, lammps, "mu_star")      # printed: the block errors alone
     _agree(project, lammps, "nu")
-    assert abs(project["mu_star"] - lammps["mu_star"]) < 0.03 * project["mu_star"]
+    spread = 2.0 * math.hypot(project["mu_star_err"], lammps["mu_star_err"])
+    diff = abs(project["mu_star"] - lammps["mu_star"])
+    print(f"|mu* difference| = {diff:.4f}, twice the combined spread {2 * spread:.4f}")
+    assert diff < 2.0 * spread
     assert abs(project["nu"] - lammps["nu"]) < 0.005
 
 
