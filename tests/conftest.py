@@ -30,6 +30,18 @@ newton          on
 """
 
 
+#: preamble of a run continued from a restart file ${restart} (newton on)
+RESTART_2D = """
+units           lj
+dimension       2
+atom_style      sphere
+boundary        p p p
+comm_modify     vel yes
+newton          on
+read_restart    ${restart}
+"""
+
+
 #: 200 polydisperse cohesive disks (eta = 1) placed at random in a 22 x 22
 #: triclinic cell, contact law of Table 2 with the stiffness KN_VALUE (to be
 #: replaced); the equivalence tests shear and compress it into a dense flow

@@ -29,20 +29,13 @@ import re
 import numpy as np
 import pytest
 
-from conftest import PACKING_200, read_dump_frames, run_lammps
+from conftest import RESTART_2D, PACKING_200, read_dump_frames, run_lammps
 from test_equivalence import PREP as SHEARED_PREP
 from test_gear_inverse import DECK as FREE_DISKS
 
 TOL = 1e-10
 
-CONTINUE = """
-units           lj
-dimension       2
-atom_style      sphere
-boundary        p p p
-comm_modify     vel yes
-newton          on
-read_restart    ${restart}
+CONTINUE = RESTART_2D + """
 neighbor        0.1 bin
 neigh_modify    delay 0 every 1 check yes
 fix             move all gear/sphere ${keyword}

@@ -26,17 +26,10 @@ import math
 import numpy as np
 import pytest
 
-from conftest import DECK_2D, read_dump_frames, run_lammps
+from conftest import RESTART_2D, DECK_2D, read_dump_frames, run_lammps
 from test_equivalence import PREP
 
-CONTINUE = """
-units           lj
-dimension       2
-atom_style      sphere
-boundary        p p p
-comm_modify     vel yes
-newton          on
-read_restart    ${restart}
+CONTINUE = RESTART_2D + """
 pair_style      cohesive substep ${substep} reach ${reach}
 pair_coeff      1 1 kn 1.0e4 kt 5.0e3 e 0.1 mu 0.4 nc 1.0
 neighbor        0.3 bin
