@@ -22,11 +22,14 @@ Both parts are one list of runs, ordered so that the cheap, decisive ones
 come first (I = 0.1, then eta = 0 and 70 at I = 0.01, h0 = 1e-6 last); the
 run shared by both parts (eta = 30, I = 0.1, h0 = 1e-5, tau_c/50) runs once.
 ``substep.json`` is rewritten after every run, so a driver stopped early
-keeps what was measured.
+keeps what was measured; with ``--reuse`` the runs it records (same
+parameters, ended well) are taken from it and not run again, so a later
+session on another machine completes the grid from the committed JSON.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import threading
 
@@ -141,15 +144,42 @@ def run_cost(ctx: Context, p: dict) -> dict:
     return {"runs": runs, "ratios": ratios, "table": table}
 
 
+def case_of(r: dict) -> tuple:
+    return (r["eta"], r["I"], r["h0"], r["dtfactor"], r["substep"])
+
+
+def earlier(ctx: Context, p: dict) -> dict:
+    """The substep.json of an earlier driver run in the same folder, if its
+    parameters are these: {"runs": {case: run that ended well}, "parts", "cost"}."""
+    try:
+        old = json.loads((ctx.out / "substep.json").read_text())
+    except (OSError, json.JSONDecodeError):
+        return {"runs": {}, "parts": [], "cost": None}
+    if old.get("params") != json.loads(json.dumps(p)):
+        return {"runs": {}, "parts": [], "cost": None}
+    return {"runs": {case_of(r): r for r in old.get("runs", []) if r.get("ok")},
+            "parts": old.get("parts", []), "cost": old.get("cost")}
+
+
 def run(ctx: Context, p: dict, parts=None) -> dict:
     parts = set(parts or ("flow", "h0", "cost"))
-    cost = run_cost(ctx, p) if "cost" in parts else None
+    old = earlier(ctx, p) if ctx.reuse else {"runs": {}, "parts": [], "cost": None}
+    cost = run_cost(ctx, p) if "cost" in parts else old["cost"]
     cases = cases_of(p, parts)
-    done: list[dict] = []
+    # runs of the earlier driver that this selection does not make are kept
+    kept = [r for c, r in old["runs"].items() if c not in set(cases)]
+    parts |= set(old["parts"])
+    done: list[dict] = list(kept)
     lock = threading.Lock()
 
     def one(case):
         eta, I, h0, dtf, sub = case
+        if case in old["runs"]:
+            ctx.write(f"  eta={eta:<3g} I={I:<5g} h0={h0:<6g} tau_c/{dtf:<4g} substep {sub:<3}: "
+                      "from the earlier substep.json")
+            with lock:
+                done.append(old["runs"][case])
+            return old["runs"][case]
         name = f"substep/eta{eta:g}_I{I:g}_h{h0:g}_dt{dtf:g}_{sub}"
         r = ctx.shear(name, eta=eta, I=I, n=p["n"], h0=h0, strain=p["strain"], block=p["block"],
                       maxtransient=p["maxtransient"], frames=p["frames"], dtfactor=dtf, substep=sub)
@@ -179,7 +209,7 @@ def run(ctx: Context, p: dict, parts=None) -> dict:
                                                   "cost": cost})
         return res
 
-    runs = ctx.map(one, cases, "chart substep")
+    runs = kept + ctx.map(one, cases, "chart substep")
     result = assemble(runs, p, parts, partial=False)
     result["cost"] = cost
     for line in verdict_lines(result):
