@@ -321,14 +321,16 @@ class Run:
         return thermo_blocks(self.stdout)
 
     def summary(self) -> dict:
-        """The shear deck's summary.json (empty dict if missing)."""
+        """The shear deck's summary.json (empty dict if missing); an error the
+        run could not estimate (null) is nan."""
         path = self.workdir / "summary.json"
         if not path.exists():
             return {}
         try:
-            return json.loads(path.read_text())
+            data = json.loads(path.read_text())
         except json.JSONDecodeError:
             return {}
+        return {k: (float("nan") if v is None and k.endswith("_err") else v) for k, v in data.items()}
 
 
 def shear_cost(run: Run) -> dict:
@@ -478,6 +480,8 @@ class Context:
         """The repository's bi-periodic shear deck (a private copy of inputs/shear.in)."""
         variables = dict(variables)
         variables.setdefault("deckdir", self.deckdir)
+        # the charts compare runs of equal production strain: no stop on the error
+        variables.setdefault("target_err", 0)
         variables["out"] = str(self.runs_dir / name)
         return self.lmp(name, Path(self.deckdir) / "shear.in", variables, np_=np_, log=False)
 

@@ -10,6 +10,7 @@
 
 #include "compute_contact_local.h"
 #include "fix_cohesive_history.h"
+#include "fix_flow_control.h"
 #include "fix_gear_sphere.h"
 #include "fix_shear_dilate.h"
 #include "pair_cohesive.h"
@@ -43,6 +44,11 @@ static Fix *create_fix_shear_dilate(LAMMPS *lmp, int argc, char **argv)
   return new FixShearDilate(lmp, argc, argv);
 }
 
+static Fix *create_fix_flow_control(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixFlowControl(lmp, argc, argv);
+}
+
 static Compute *create_compute_contact_local(LAMMPS *lmp, int argc, char **argv)
 {
   return new ComputeContactLocal(lmp, argc, argv);
@@ -64,6 +70,8 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
        (cohesive_plugin_factory2 *) &create_fix_gear_sphere},
       {"fix", "shear/dilate", "pressure-controlled plane shear cells", nullptr,
        (cohesive_plugin_factory2 *) &create_fix_shear_dilate},
+      {"fix", "flow/control", "run control and statistics of steady flows", nullptr,
+       (cohesive_plugin_factory2 *) &create_fix_flow_control},
       {"compute", "contact/local", "per-contact forces of pair cohesive", nullptr,
        (cohesive_plugin_factory2 *) &create_compute_contact_local},
   };

@@ -119,7 +119,11 @@ def run_lammps(script: str, workdir: Path, nprocs: int = 1, variables: dict | No
     workdir.mkdir(parents=True, exist_ok=True)
     (workdir / "in.test").write_text(script)
     cmd = [LMP, "-in", "in.test", "-nocite"]
-    for key, value in (variables or {}).items():
+    variables = dict(variables or {})
+    # the decks' tests produce a fixed strain (the decks' default stops on the
+    # error of mu*, up to max_strain): a test that wants the target passes it
+    variables.setdefault("target_err", 0)
+    for key, value in variables.items():
         cmd += ["-var", str(key), str(value)]
     if nprocs > 1:
         cmd = mpiexec_command() + ["-n", str(nprocs)] + cmd

@@ -22,7 +22,7 @@ from cohesive import io as cio  # noqa: E402
 from cohesive import analyze, rheology  # noqa: E402
 from cohesive.cli import main  # noqa: E402
 
-DECK = {"n": 200, "h0": 1e-3, "eta": 0, "I": 0.1, "strain": 4, "frames": 100}
+DECK = {"n": 200, "h0": 1e-3, "eta": 0, "I": 0.1, "strain": 10, "frames": 100}
 REQUIRED = ("mu_star", "nu", "Z", "delta_nu", "ell_nu", "ell_p", "eps_p", "ell_v",
             "mu_star_normal", "mu_star_tangential", "sliding_fraction", "std_N_over_Nc")
 
@@ -179,19 +179,19 @@ def test_one_and_two_ranks_give_the_same_analysis(shear_run, tmp_path_factory):
 
 def test_read_thermo_of_the_deck_log(shear_run):
     tables = cio.read_thermo(shear_run / "log.lammps")
-    assert len(tables) > 5
+    # closing, transient and production: one run each (fix control ends them)
+    assert len(tables) >= 3
     last = tables[-1]
     assert "v_mustar" in last and "v_nu" in last and "v_remaining" in last
     assert np.all(np.diff(last["Step"]) > 0)
-    # the time left counts down the whole production, not the current block
-    # (each block is a run of its own): one block before the end, more is left
-    # at each line than at the same line of the last block, which ends at 0
-    prev, last_r = tables[-2]["v_remaining"][1:], last["v_remaining"][1:]
-    assert last_r[-1] == 0.0
-    assert np.all(prev[:len(last_r)] > last_r[:len(prev)])
+    # the time left (fix control's estimate for the whole run, updated at
+    # block ends) counts down through the production: at the last line at
+    # most the last block's (1 of 10) is left
+    left = last["v_remaining"]
+    assert np.all(left >= 0) and left[0] > 0, left
+    assert left[-1] < 0.2 * left[0], left
     s = json.loads((shear_run / "summary.json").read_text())
-    nu = np.concatenate([t["v_nu"] for t in tables[-3:]])
-    assert abs(nu.mean() - s["nu"]) < 0.02
+    assert abs(last["v_nu"].mean() - s["nu"]) < 0.02
 
 
 def test_contact_dump_stress_equals_the_virial_of_a_stiff_sheared_cell(tmp_path):

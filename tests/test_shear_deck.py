@@ -36,7 +36,8 @@ def test_summary_has_documented_keys_and_sane_values(small_run):
     summary = json.loads((out / "summary.json").read_text())
     for key in KEYS:
         assert key in summary, key
-    assert summary["eta"] == 0 and summary["n"] == 200 and summary["strain"] == 2
+    assert summary["eta"] == 0 and summary["n"] == 200 and summary["min_strain"] == 2
+    assert 2 <= summary["strain"] < 2.01   # whole blocks of steps
     # dense cohesionless flow at I = 0.1 (da Cruz et al. 2005; paper section 5.2)
     assert 0.15 < summary["mu_star"] < 0.6
     assert 0.74 < summary["nu"] < 0.86
@@ -46,7 +47,7 @@ def test_summary_has_documented_keys_and_sane_values(small_run):
     for key in ("mu_star_err", "nu_err", "Z_err"):
         assert 0 < summary[key] < 0.2 * abs(summary[key.replace("_err", "")])
     assert summary["steady_detected"] == 1
-    assert "shear summary" in run.stdout and "mu*" in run.stdout
+    assert "flow/control summary" in run.stdout and "mu_star" in run.stdout
 
 
 def test_dumps_have_frames_and_columns(small_run):

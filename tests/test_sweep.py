@@ -39,7 +39,7 @@ inputs = "{inputs}"
 [[sweep]]
 name = "shear"
 deck = "shear"
-vars = {{ n = 100, h0 = 1e-3, strain = 2, maxtransient = 4, frames = 10 }}
+vars = {{ n = 100, h0 = 1e-3, strain = 2, target_err = 0, maxtransient = 4, frames = 10 }}
 grid = {{ I = [0.2, 0.3], eta = [0, 10] }}
 checkpoint = 1
 """
@@ -49,7 +49,7 @@ inputs = "{inputs}"
 [[sweep]]
 name = "shear"
 deck = "shear"
-vars = {{ n = 200, h0 = 1e-3, strain = 8, maxtransient = 6, frames = 80, I = 0.3 }}
+vars = {{ n = 200, h0 = 1e-3, strain = 8, target_err = 0, maxtransient = 6, frames = 80, I = 0.3 }}
 grid = {{ eta = [5] }}
 checkpoint = 1
 """
@@ -94,14 +94,14 @@ def test_tiny_grid_table(tiny_grid):
         summary = json.loads((run_dir / "summary.json").read_text())
         assert r["key"] == f"I{summary['I']:g}_eta{summary['eta']:g}"
         assert float(r["I"]) == summary["I"] and float(r["eta"]) == summary["eta"]
-        assert summary["n"] == 100 and summary["strain"] == 2
+        assert summary["n"] == 100 and summary["min_strain"] == 2
         assert float(r["mu_star"]) == pytest.approx(summary["mu_star"], rel=1e-12)
         for key in ("mu_star", "nu", "Z", "eps_p", "sliding_fraction", "mu_star_normal"):
             assert math.isfinite(float(r[key])), (r["key"], key, r[key])
         assert 0.5 < float(r["nu"]) < 0.9
         # checkpoints were written and the last one kept
         assert (run_dir / "checkpoint.state").is_file()
-        assert len(list(run_dir.glob("ckpt.*.restart"))) == 1
+        assert (run_dir / "ckpt.restart").is_file()
         assert not (run_dir / "-p").exists()   # LAMMPS shell mkdir takes no options
     # cohesion raises mu* at both I (Fig. 6), a physics check the grid can make
     by = {(float(r["I"]), float(r["eta"])): float(r["mu_star"]) for r in rows}
@@ -180,7 +180,10 @@ def test_killed_run_resumes_exactly(tmp_path):
     ref = straight / "one" / "shear" / "eta5"
     a = json.loads((ref / "summary.json").read_text())
     b = json.loads((run_dir / "summary.json").read_text())
-    assert a == b
+    # every number of the run, to the last bit; the wall times are the machine's
+    wall = {"wall_transient", "wall_production"}
+    assert {k: v for k, v in a.items() if k not in wall} == {k: v for k, v in b.items() if k not in wall}
+    assert wall <= set(a) and wall <= set(b)
     for name in ("dump.atoms.lammpstrj", "dump.contacts"):
         assert (ref / name).read_bytes() == (run_dir / name).read_bytes(), name
     assert (ref / name).stat().st_size > 0
@@ -276,7 +279,7 @@ def _deck(tmp_path, *var):
 def test_deck_resume_without_checkpoint(tmp_path):
     proc = _deck(tmp_path, "-var", "resume", "yes")
     assert proc.returncode == 1
-    assert "ERROR: resume yes: " in proc.stdout and "checkpoint.state not found" in proc.stdout
+    assert "ERROR: resume yes: " in proc.stdout and "ckpt.restart not found" in proc.stdout
 
 
 def test_deck_checkpoint_needs_route_project(tmp_path):

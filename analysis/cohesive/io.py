@@ -232,9 +232,14 @@ def iter_contacts(path: str | Path, progress: bool = False) -> Iterator[Contacts
 
 
 def read_run(run_dir: str | Path) -> dict:
-    """The summary.json of a run directory (parameters and results)."""
+    """The summary.json of a run directory (parameters and results).
+
+    An error the run could not estimate (``null`` in the JSON, the reason in
+    ``KEY_reason``, e.g. a production of one block) is nan here, so that
+    numeric code carries it as missing."""
     with open(Path(run_dir) / "summary.json") as fh:
-        return json.load(fh)
+        data = json.load(fh)
+    return {k: (float("nan") if v is None and k.endswith("_err") else v) for k, v in data.items()}
 
 
 def read_thermo(path: str | Path) -> list[dict[str, np.ndarray]]:

@@ -1,0 +1,164 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""Error bars validated on independent replicas (issue 14, item 2).
+
+Runs the default shear deck (n = 800, I = 0.1, h0 = 1e-5, gear, tau_c/50)
+at eta = 0, 30, 70 with seeds 1..S (independent random gases) and a fixed
+production strain (target_err 0: a stop on the error itself would bias the
+test), then asks of each quantity X (mu*, nu) and each error estimator
+(``X_err``: integrated autocorrelation time, the default; ``X_block_err``:
+independent blocks of strain 1, the estimator of earlier versions):
+
+    r = sqrt( N/(N-1) * mean_i ((x_i - xbar)/sigma_i)^2 )
+
+the rms over replicas of the deviation from the replica mean in units of
+the run's own error (the factor N/(N-1) because xbar is estimated from the
+same runs).  Honest error bars give r = 1 (with N = 10 replicas, r scatters
+by about 1/sqrt(2(N-1)) = 0.24 relative); the issue's acceptance is
+0.8 <= r <= 1.25 for the default estimator.
+
+    .venv/bin/python -m bench.replicas [--seeds 10] [--jobs 2] [--out results/replicas]
+
+Resumable: a replica whose summary.json exists is not run again.  Only the
+small outputs (summary.json, the last lines of the screen) are kept: the
+folders are meant to be committed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+STATES = (0, 30, 70)
+QUANTITIES = ("mu_star", "nu")
+ESTIMATORS = ("err", "block_err")
+PARAMS = {"n": 800, "I": 0.1, "h0": 1e-5, "strain": 10, "target_err": 0, "frames": 1}
+
+
+def lmp_binary() -> str:
+    env = os.environ.get("COHESIVE_LMP")
+    if env:
+        return env
+    local = ROOT / ".venv" / "bin" / "lmp"
+    return str(local) if local.exists() else "lmp"
+
+
+def run_one(out: Path, eta: float, seed: int, lmp: str, deckdir: Path) -> dict:
+    """One replica; its summary.json (run again only if missing)."""
+    rdir = out / f"eta{eta:g}" / f"seed{seed}"
+    summary = rdir / "summary.json"
+    if summary.is_file():
+        return json.loads(summary.read_text())
+    work = rdir / "run"
+    if work.exists():
+        shutil.rmtree(work)
+    work.mkdir(parents=True)
+    cmd = [lmp, "-in", str(deckdir / "shear.in"), "-nocite", "-log", "none",
+           "-var", "deckdir", str(deckdir) + "/", "-var", "out", str(work),
+           "-var", "eta", str(eta), "-var", "seed", str(seed)]
+    for key, value in PARAMS.items():
+        cmd += ["-var", key, str(value)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
+    (rdir / "screen_tail.txt").write_text("\n".join((proc.stdout + proc.stderr).splitlines()[-40:]) + "\n")
+    if proc.returncode != 0 or not (work / "summary.json").is_file():
+        raise RuntimeError(f"replica eta={eta:g} seed={seed} failed (exit {proc.returncode}); see "
+                           f"{rdir / 'screen_tail.txt'}")
+    shutil.copy(work / "summary.json", summary)
+    shutil.rmtree(work)             # dumps and restart files: not kept
+    return json.loads(summary.read_text())
+
+
+def rms_ratio(xs: list[float], sigmas: list[float]) -> float:
+    """sqrt(N/(N-1) mean((x - xbar)/sigma)^2); nan without errors."""
+    n = len(xs)
+    if n < 2 or any(not (s and s > 0 and math.isfinite(s)) for s in sigmas):
+        return float("nan")
+    xbar = sum(xs) / n
+    return math.sqrt(n / (n - 1) * sum(((x - xbar) / s) ** 2 for x, s in zip(xs, sigmas)) / n)
+
+
+def analyse(runs: dict[float, list[dict]]) -> dict:
+    table = []
+    for eta, summaries in runs.items():
+        for q in QUANTITIES:
+            xs = [s[q] for s in summaries]
+            n = len(xs)
+            xbar = sum(xs) / n
+            spread = math.sqrt(sum((x - xbar) ** 2 for x in xs) / (n - 1)) if n > 1 else float("nan")
+            row = {"eta": eta, "quantity": q, "replicas": n, "mean": xbar, "replica_std": spread}
+            for est in ESTIMATORS:
+                sig = [s.get(f"{q}_{est}") for s in summaries]
+                row[f"rms_{est}"] = rms_ratio(xs, sig)
+                good = [x for x in sig if x]
+                row[f"mean_{est}"] = sum(good) / len(good) if good else float("nan")
+            row["tau_int_mean"] = (sum(s.get(f"{q}_tau_int") or 0.0 for s in summaries) / n)
+            row["pass"] = bool(0.8 <= row["rms_err"] <= 1.25)
+            table.append(row)
+    return {"params": PARAMS, "states": list(runs), "table": table,
+            "all_pass": all(r["pass"] for r in table)}
+
+
+def markdown(res: dict) -> str:
+    lines = ["| η | quantity | replicas | mean | replica std | mean σ (autocorr.) | rms (autocorr.) "
+             "| mean σ (blocks) | rms (blocks) | τ_int (strain) | 0.8 ≤ rms ≤ 1.25 |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in res["table"]:
+        lines.append(f"| {r['eta']:g} | {r['quantity']} | {r['replicas']} | {r['mean']:.4f} | "
+                     f"{r['replica_std']:.4f} | {r['mean_err']:.4f} | {r['rms_err']:.2f} | "
+                     f"{r['mean_block_err']:.4f} | {r['rms_block_err']:.2f} | {r['tau_int_mean']:.3f} | "
+                     f"{'yes' if r['pass'] else 'NO'} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 epilog=__doc__.split("\n\n", 1)[1])
+    ap.add_argument("--seeds", type=int, default=10, help="replicas per state (default 10)")
+    ap.add_argument("--etas", default=",".join(str(e) for e in STATES), help="states (default 0,30,70)")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="runs at a time")
+    ap.add_argument("--out", default=str(ROOT / "results" / "replicas"))
+    ap.add_argument("--lmp", default=lmp_binary())
+    ap.add_argument("--deckdir", default=str(ROOT / "inputs"),
+                    help="the decks (default inputs/; pass a copy to edit inputs/ while this runs)")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    etas = [float(x) for x in args.etas.split(",")]
+    tasks = [(eta, seed) for seed in range(1, args.seeds + 1) for eta in etas]
+    try:
+        from tqdm import tqdm
+    except ImportError:                      # progress bars are optional
+        def tqdm(it, **_):
+            return it
+    results: dict[float, list[dict]] = {eta: [] for eta in etas}
+    failed = []
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        futures = {pool.submit(run_one, out, eta, seed, args.lmp, Path(args.deckdir)): (eta, seed) for eta, seed in tasks}
+        for fut in tqdm(futures, desc="replicas", total=len(futures)):
+            eta, seed = futures[fut]
+            try:
+                results[eta].append(fut.result())
+            except RuntimeError as err:
+                failed.append(str(err))
+    res = analyse(results)
+    res["failed"] = failed
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "replicas.json").write_text(json.dumps(res, indent=1) + "\n")
+    (out / "replicas.md").write_text(markdown(res))
+    print(markdown(res))
+    for f in failed:
+        print("FAILED:", f, file=sys.stderr)
+    print(f"replicas: {'all states pass' if res['all_pass'] else 'NOT all states pass'} "
+          f"(0.8 <= rms <= 1.25 for the default error of mu* and nu); {out / 'replicas.json'}")
+    return 0 if res["all_pass"] and not failed else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

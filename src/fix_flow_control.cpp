@@ -1,0 +1,877 @@
+/* ----------------------------------------------------------------------
+   lammps-cohesive: dense flows of cohesive grains in LAMMPS
+   SPDX-License-Identifier: GPL-2.0-or-later
+
+   fix flow/control: the run control of a steady flow (docs/fix_flow_control.md).
+
+   A run has two stages.  In the transient the fix compares block means of
+   the quantities named by `steady` (section 5.1: constant time-averaged
+   stress, solid fraction and kinetic energy); once the last two blocks and
+   the two before agree, the production starts.  In the production every
+   sample of the deck's variables goes into bins of equal length; a mean
+   <a> <b>^q (e.g. mu* = <S>/<P>, eq. 5.1) has the standard error of its
+   linearised series, with the integrated autocorrelation time of that
+   series (Sokal's automatic window), so that correlated samples count for
+   what they are worth.  The production ends at the first block end where
+   its length is >= the minimum and the target value's relative error is
+   <= the target, or at the maximum length.  At each of these events, and
+   at checkpoints, the fix ends the run as fix halt does and tells the
+   deck which event it was through a string variable.
+------------------------------------------------------------------------- */
+
+#include "fix_flow_control.h"
+
+#include "comm.h"
+#include "error.h"
+#include "input.h"
+#include "modify.h"
+#include "platform.h"
+#include "timer.h"
+#include "update.h"
+#include "utils.h"
+#include "variable.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+namespace {
+
+constexpr int RESTART_VERSION = 2;
+constexpr int MIN_BLOCKS_FOR_ERROR = 2;
+const double NaN = std::numeric_limits<double>::quiet_NaN();
+
+// a number as JSON: finite -> shortest round-trip text, else null
+std::string json_number(double x)
+{
+  if (!std::isfinite(x)) return "null";
+  char buf[40];
+  snprintf(buf, sizeof(buf), "%.15g", x);
+  if (strtod(buf, nullptr) != x) snprintf(buf, sizeof(buf), "%.17g", x);
+  return buf;
+}
+
+std::string json_string(const std::string &s)
+{
+  std::string out = "\"";
+  for (unsigned char c : s) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      case '\r': out += "\\r"; break;
+      default:
+        if (c < 0x20) {
+          char buf[8];
+          snprintf(buf, sizeof(buf), "\\u%04x", c);
+          out += buf;
+        } else
+          out += static_cast<char>(c);
+    }
+  }
+  return out + "\"";
+}
+
+// the whole text is a number as C reads it (".1", "1e-1", "+2"): value in x
+bool parse_number(const std::string &text, double &x)
+{
+  if (text.empty()) return false;
+  const char *s = text.c_str();
+  char *end = nullptr;
+  errno = 0;
+  x = strtod(s, &end);
+  if (end == s) return false;
+  while (*end == ' ' || *end == '\t') ++end;
+  return *end == '\0';
+}
+
+std::string hms(double seconds)
+{
+  if (!std::isfinite(seconds) || seconds < 0) return "?";
+  auto s = static_cast<long>(seconds + 0.5);
+  if (s >= 3600) return fmt::format("{}h{:02d}m", s / 3600, (s % 3600) / 60);
+  if (s >= 60) return fmt::format("{}m{:02d}s", s / 60, s % 60);
+  return fmt::format("{}s", s);
+}
+
+}    // namespace
+
+/* ---------------------------------------------------------------------- */
+
+FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), sample_every(0), block_steps(0), progress_label("strain"), iprogress(-1),
+    min_production(10.0), max_production(40.0), max_transient(40.0), checkpoint_every(0.0),
+    target_value(-1), target_err(0.0), window_c(5.0), stage_var("stage"), event_var("event"),
+    maxbins(4096), stage(TRANSIENT), started(0), origin(0), next_sample(0), block_samples(0),
+    stage_start(0.0), time_to_steady(NaN), steady_found(0), last_checkpoint(0.0),
+    total_samples(0), bin_size(1), bin_fill(0), nbins(0), wall_transient(0.0),
+    wall_production(0.0), progress_transient_done(0.0), wall_mark(0.0), eta_seconds(NaN),
+    halted(false)
+{
+  const std::string usage =
+      "fix flow/control: usage: fix ID group flow/control sample N block N progress v_name "
+      "value NAME v_a [v_b q] ... [steady NAME abs|rel TOL] ... [production MIN MAX] "
+      "[transient MAX] [target NAME ERR] [checkpoint X] [label WORD] [window C] "
+      "[stage VAR] [event VAR] [summary FILE] [record NAME|KEY=TEXT ...]";
+  if (narg < 9) error->all(FLERR, usage);
+
+  auto need = [&](int iarg, int n, const char *kw) {
+    if (iarg + n >= narg)
+      error->all(FLERR, "fix flow/control: keyword {} needs {} argument(s)", kw, n);
+  };
+  auto positive = [&](const char *kw, double x) {
+    if (!(x > 0.0)) error->all(FLERR, "fix flow/control: {} = {}: must be > 0", kw, x);
+  };
+  auto value_index = [&](const std::string &name) {
+    for (size_t k = 0; k < values.size(); ++k)
+      if (values[k].name == name) return static_cast<int>(k);
+    error->all(FLERR, "fix flow/control: {} is not a value defined before (value {} v_...)", name,
+               name);
+    return -1;
+  };
+  const char *keywords[] = {"sample", "block",      "progress", "value",  "steady",
+                            "production", "transient", "target", "checkpoint", "label",
+                            "window", "stage",      "event",    "summary", "record"};
+  auto is_keyword = [&](const char *s) {
+    for (const char *kw : keywords)
+      if (strcmp(s, kw) == 0) return true;
+    return false;
+  };
+
+  struct PendingSteady {
+    std::string name;
+    int relative;
+    double tol;
+  };
+  std::vector<PendingSteady> pending;
+  std::string target_name;
+
+  int iarg = 3;
+  while (iarg < narg) {
+    const std::string kw = arg[iarg];
+    if (kw == "sample") {
+      need(iarg, 1, "sample");
+      sample_every = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (sample_every < 1) error->all(FLERR, "fix flow/control: sample = {}: must be >= 1 step", sample_every);
+      iarg += 2;
+    } else if (kw == "block") {
+      need(iarg, 1, "block");
+      block_steps = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (block_steps < 1) error->all(FLERR, "fix flow/control: block = {}: must be >= 1 step", block_steps);
+      iarg += 2;
+    } else if (kw == "progress") {
+      need(iarg, 1, "progress");
+      if (!utils::strmatch(arg[iarg + 1], "^v_"))
+        error->all(FLERR, "fix flow/control: progress {}: expected v_name (an equal-style variable)",
+                   arg[iarg + 1]);
+      progress_name = arg[iarg + 1] + 2;
+      iarg += 2;
+    } else if (kw == "value") {
+      need(iarg, 2, "value");
+      Value v;
+      v.name = arg[iarg + 1];
+      for (const auto &other : values)
+        if (other.name == v.name) error->all(FLERR, "fix flow/control: value {} defined twice", v.name);
+      v.a = parse_series(arg[iarg + 2]);
+      v.b = -1;
+      v.q = 0.0;
+      iarg += 3;
+      if (iarg < narg && utils::strmatch(arg[iarg], "^v_")) {
+        need(iarg - 1, 2, "value NAME v_a v_b");
+        v.b = parse_series(arg[iarg]);
+        v.q = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+        iarg += 2;
+      }
+      values.push_back(v);
+    } else if (kw == "steady") {
+      need(iarg, 3, "steady");
+      PendingSteady s;
+      s.name = arg[iarg + 1];
+      const std::string mode = arg[iarg + 2];
+      if (mode != "abs" && mode != "rel")
+        error->all(FLERR, "fix flow/control: steady {} {}: accepted abs, rel", s.name, mode);
+      s.relative = (mode == "rel");
+      s.tol = utils::numeric(FLERR, arg[iarg + 3], false, lmp);
+      if (s.tol < 0.0) error->all(FLERR, "fix flow/control: steady {} tolerance = {}: must be >= 0", s.name, s.tol);
+      pending.push_back(s);
+      iarg += 4;
+    } else if (kw == "production") {
+      need(iarg, 2, "production");
+      min_production = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      max_production = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+      positive("production MIN", min_production);
+      if (max_production < min_production)
+        error->all(FLERR, "fix flow/control: production MAX = {}: must be >= MIN = {}",
+                   max_production, min_production);
+      iarg += 3;
+    } else if (kw == "transient") {
+      need(iarg, 1, "transient");
+      max_transient = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      positive("transient", max_transient);
+      iarg += 2;
+    } else if (kw == "target") {
+      need(iarg, 2, "target");
+      target_name = arg[iarg + 1];
+      target_err = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+      if (target_err < 0.0)
+        error->all(FLERR, "fix flow/control: target {} error = {}: must be >= 0 (0: no target)",
+                   target_name, target_err);
+      iarg += 3;
+    } else if (kw == "checkpoint") {
+      need(iarg, 1, "checkpoint");
+      checkpoint_every = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (checkpoint_every < 0.0)
+        error->all(FLERR, "fix flow/control: checkpoint = {}: must be >= 0 (0: none)", checkpoint_every);
+      iarg += 2;
+    } else if (kw == "label") {
+      need(iarg, 1, "label");
+      progress_label = arg[iarg + 1];
+      iarg += 2;
+    } else if (kw == "window") {
+      need(iarg, 1, "window");
+      window_c = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (window_c < 1.0) error->all(FLERR, "fix flow/control: window = {}: must be >= 1", window_c);
+      iarg += 2;
+    } else if (kw == "stage") {
+      need(iarg, 1, "stage");
+      stage_var = arg[iarg + 1];
+      iarg += 2;
+    } else if (kw == "event") {
+      need(iarg, 1, "event");
+      event_var = arg[iarg + 1];
+      iarg += 2;
+    } else if (kw == "summary") {
+      need(iarg, 1, "summary");
+      summary_file = arg[iarg + 1];
+      iarg += 2;
+    } else if (kw == "record") {
+      ++iarg;
+      while (iarg < narg && !is_keyword(arg[iarg])) records.emplace_back(arg[iarg++]);
+    } else
+      error->all(FLERR, "fix flow/control: unknown keyword {}", kw);
+  }
+
+  if (sample_every == 0 || block_steps == 0 || progress_name.empty() || values.empty())
+    error->all(FLERR, "fix flow/control: sample, block, progress and at least one value are required");
+  if (block_steps % sample_every)
+    error->all(FLERR, "fix flow/control: block = {} steps must be a multiple of sample = {}",
+               block_steps, sample_every);
+  for (const auto &s : pending) steadies.push_back({value_index(s.name), s.relative, s.tol});
+  if (!target_name.empty() && target_err > 0.0) target_value = value_index(target_name);
+
+  nevery = 1;
+  global_freq = 1;
+  vector_flag = 1;
+  size_vector = NOUT;
+  extvector = 0;
+  restart_global = 1;
+
+  origin = update->ntimestep;
+  next_sample = origin + sample_every;
+  block_sum.assign(series.size(), 0.0);
+  total_sum.assign(series.size(), 0.0);
+  bin_acc.assign(series.size(), 0.0);
+  for (const auto &r : records) record_values.push_back(record_key(r) + "=" + record_text(r));
+
+  set_string(stage_var, "transient");
+  set_string(event_var, "none");
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixFlowControl::parse_series(const std::string &ref)
+{
+  if (!utils::strmatch(ref, "^v_"))
+    error->all(FLERR, "fix flow/control: {}: expected v_name (an equal-style variable)", ref);
+  const std::string name = ref.substr(2);
+  for (size_t k = 0; k < series.size(); ++k)
+    if (series[k] == name) return static_cast<int>(k);
+  series.push_back(name);
+  return static_cast<int>(series.size()) - 1;
+}
+
+int FixFlowControl::setmask()
+{
+  return END_OF_STEP;
+}
+
+void FixFlowControl::init()
+{
+  ivar.clear();
+  for (const auto &name : series) {
+    int k = input->variable->find(name.c_str());
+    if (k < 0) error->all(FLERR, "fix flow/control: variable {} does not exist", name);
+    if (!input->variable->equalstyle(k))
+      error->all(FLERR, "fix flow/control: variable {} is not equal-style", name);
+    ivar.push_back(k);
+  }
+  iprogress = input->variable->find(progress_name.c_str());
+  if (iprogress < 0 || !input->variable->equalstyle(iprogress))
+    error->all(FLERR, "fix flow/control: progress variable {} does not exist or is not equal-style",
+               progress_name);
+  if (next_sample <= update->ntimestep)
+    error->all(FLERR, "fix flow/control: the next sample (step {}) is not after step {}: the "
+               "state does not belong to this run", next_sample, update->ntimestep);
+  // computes the variables use must be current at the sampling steps
+  modify->addstep_compute_all(next_sample);
+}
+
+void FixFlowControl::setup(int)
+{
+  // the stage starts at the first run (not at the fix's definition, where a
+  // variable may not be evaluable yet); a restored state has started
+  if (!started) {
+    stage_start = last_checkpoint = progress();
+    started = 1;
+  }
+  set_string(event_var, "none");
+  wall_mark = platform::walltime();
+  halted = false;
+  if (stage == DONE && comm->me == 0)
+    error->warning(FLERR, "fix flow/control: the production is complete; this run adds nothing to it");
+}
+
+double FixFlowControl::progress() const
+{
+  return input->variable->compute_equal(iprogress);
+}
+
+void FixFlowControl::set_string(const std::string &name, const std::string &text)
+{
+  if (input->variable->set_string(name.c_str(), text.c_str()) < 0)
+    input->variable->set(name + " string " + text);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFlowControl::end_of_step()
+{
+  if (update->ntimestep != next_sample) return;
+  sample();
+  next_sample += sample_every;
+  modify->addstep_compute(next_sample);
+  if (block_samples * sample_every == block_steps) end_block();
+}
+
+void FixFlowControl::sample()
+{
+  modify->clearstep_compute();
+  std::vector<double> x(series.size());
+  for (size_t k = 0; k < series.size(); ++k) x[k] = input->variable->compute_equal(ivar[k]);
+  for (size_t k = 0; k < series.size(); ++k) block_sum[k] += x[k];
+  ++block_samples;
+  if (stage != PRODUCTION) return;
+  for (size_t k = 0; k < series.size(); ++k) {
+    total_sum[k] += x[k];
+    bin_acc[k] += x[k];
+  }
+  ++total_samples;
+  if (++bin_fill == bin_size) {
+    for (size_t k = 0; k < series.size(); ++k) {
+      bins.push_back(bin_acc[k] / bin_size);
+      bin_acc[k] = 0.0;
+    }
+    bin_fill = 0;
+    if (++nbins == maxbins) merge_bins();
+  }
+}
+
+// pairs of bins -> one bin of twice the length (memory stays O(maxbins))
+void FixFlowControl::merge_bins()
+{
+  const size_t ns = series.size();
+  for (int j = 0; j < nbins / 2; ++j)
+    for (size_t k = 0; k < ns; ++k)
+      bins[j * ns + k] = 0.5 * (bins[2 * j * ns + k] + bins[(2 * j + 1) * ns + k]);
+  nbins /= 2;
+  bins.resize(nbins * ns);
+  bin_size *= 2;
+  // the partial bin keeps its sums; it now needs twice the samples
+}
+
+double FixFlowControl::block_value(const Value &v, const std::vector<double> &sums, int count) const
+{
+  const double a = sums[v.a] / count;
+  if (v.b < 0) return a;
+  const double b = sums[v.b] / count;
+  if (b <= 0.0 && v.q != std::floor(v.q)) return NaN;
+  if (b == 0.0 && v.q < 0) return NaN;
+  return a * std::pow(b, v.q);
+}
+
+/* ----------------------------------------------------------------------
+   mean and standard error of value k over the production.  The series
+   u_i = B^q a_i + q A B^(q-1) b_i (the linearisation of <a><b>^q about the
+   production means A, B) of the bins has the variance of the mean
+   C(0) tau / N, tau = 1 + 2 sum_{t=1}^{W} C(t)/C(0) with the smallest
+   window W >= c tau(W) (Sokal's automatic windowing).
+------------------------------------------------------------------------- */
+
+FixFlowControl::Estimate FixFlowControl::estimate(int k) const
+{
+  Estimate e{NaN, NaN, NaN, NaN, ""};
+  const Value &v = values[k];
+  if (total_samples == 0) {
+    e.why = "no production samples";
+    return e;
+  }
+  const double A = total_sum[v.a] / total_samples;
+  const double B = v.b >= 0 ? total_sum[v.b] / total_samples : 1.0;
+  if (v.b >= 0 && ((B <= 0.0 && v.q != std::floor(v.q)) || (B == 0.0 && v.q < 0))) {
+    e.why = fmt::format("the production mean of {} is {}: {} is not defined", series[v.b], B, v.name);
+    return e;
+  }
+  e.mean = v.b >= 0 ? A * std::pow(B, v.q) : A;
+  const int nblocks = static_cast<int>(history.size());
+  if (stage == TRANSIENT || nblocks < MIN_BLOCKS_FOR_ERROR) {
+    e.why = fmt::format("a production of {} block(s) gives no error estimate (>= {} needed)",
+                        nblocks, MIN_BLOCKS_FOR_ERROR);
+    return e;
+  }
+  const size_t ns = series.size();
+  const int N = nbins;
+  std::vector<double> u(N);
+  const double ca = v.b >= 0 ? std::pow(B, v.q) : 1.0;
+  const double cb = v.b >= 0 ? v.q * A * std::pow(B, v.q - 1.0) : 0.0;
+  double mean = 0.0;
+  for (int i = 0; i < N; ++i) {
+    u[i] = ca * bins[i * ns + v.a] + (v.b >= 0 ? cb * bins[i * ns + v.b] : 0.0);
+    mean += u[i];
+  }
+  mean /= N;
+  for (auto &x : u) x -= mean;
+  auto cov = [&](int t) {
+    double s = 0.0;
+    for (int i = 0; i + t < N; ++i) s += u[i] * u[i + t];
+    return s / N;
+  };
+  const double c0 = cov(0);
+  if (c0 <= 0.0) {    // a constant series: no fluctuation, no error
+    e.err = 0.0;
+    e.tau = 1.0;
+    e.neff = N;
+    return e;
+  }
+  double tau = 1.0;
+  int window = 0;
+  for (int t = 1; t < N / 2; ++t) {
+    tau += 2.0 * cov(t) / c0;
+    if (t >= window_c * tau) {
+      window = t;
+      break;
+    }
+  }
+  if (window == 0) {
+    e.why = fmt::format("the correlation time is not resolved: no window W < {} bins with "
+                        "W >= {} tau (the production is too short)", N / 2, window_c);
+    return e;
+  }
+  if (tau < 1.0 / N) tau = 1.0 / N;    // anticorrelated noise: at least one sample's worth
+  e.tau = tau * bin_size;    // in samples
+  e.neff = N / tau;
+  e.err = std::sqrt(c0 * tau / N);
+  return e;
+}
+
+/* ---------------------------------------------------------------------- */
+
+bool FixFlowControl::steady_now() const
+{
+  const size_t nb = history.size();
+  if (nb < 4) return false;
+  for (const auto &s : steadies) {
+    const double m1 = history[nb - 1][s.value], m2 = history[nb - 2][s.value];
+    const double m3 = history[nb - 3][s.value], m4 = history[nb - 4][s.value];
+    if (!std::isfinite(m1 + m2 + m3 + m4)) return false;
+    const double change = std::fabs(m1 + m2 - m3 - m4) / 2.0;
+    // the block scatter of the quieter window, so that a decaying transient
+    // inside the older window does not pass for noise
+    const double scatter = std::min(std::fabs(m1 - m2), std::fabs(m3 - m4)) / std::sqrt(2.0);
+    const double tol = s.relative ? s.tol * std::fabs(m1 + m2) / 2.0 : s.tol;
+    if (change > tol + 2.0 * scatter) return false;
+  }
+  return true;
+}
+
+bool FixFlowControl::production_done(std::string &rule) const
+{
+  const double done = progress() - stage_start;
+  const double eps = 1e-9 * std::max(1.0, max_production);
+  if (done >= max_production - eps) {
+    rule = "max_" + progress_label;
+    return true;
+  }
+  if (done < min_production - eps) return false;
+  if (target_value < 0) {
+    rule = "min_" + progress_label;
+    return true;
+  }
+  const Estimate e = estimate(target_value);
+  if (std::isfinite(e.err) && e.err <= target_err * std::fabs(e.mean)) {
+    rule = "target_err";
+    return true;
+  }
+  return false;
+}
+
+void FixFlowControl::end_block()
+{
+  std::vector<double> row(values.size());
+  for (size_t k = 0; k < values.size(); ++k) row[k] = block_value(values[k], block_sum, block_samples);
+  history.push_back(row);
+  block_sum.assign(series.size(), 0.0);
+  block_samples = 0;
+
+  const double now = platform::walltime();
+  (stage == TRANSIENT ? wall_transient : wall_production) += now - wall_mark;
+  wall_mark = now;
+
+  const double p = progress();
+  std::string event;
+  if (stage == TRANSIENT) {
+    const bool steady = steady_now();
+    if (steady || p - stage_start >= max_transient - 1e-9 * max_transient) {
+      steady_found = steady ? 1 : 0;
+      if (!steady && comm->me == 0)
+        error->warning(FLERR, "fix flow/control: no steady state after a transient of {} {}; the "
+                       "production starts anyway", p - stage_start, progress_label);
+      print_block();
+      time_to_steady = p - stage_start;
+      progress_transient_done = p - stage_start;
+      stage = PRODUCTION;
+      stage_start = p;
+      history.clear();
+      event = "steady";
+    }
+  } else if (stage == PRODUCTION) {
+    std::string rule;
+    if (production_done(rule)) {
+      stop_rule = rule;
+      print_block();
+      stage = DONE;
+      write_summary();
+      event = "done";
+    }
+  }
+  if (event.empty()) print_block();
+  if (event.empty() && checkpoint_every > 0.0 && stage != DONE &&
+      p - last_checkpoint >= checkpoint_every * (1.0 - 1e-9))
+    event = "checkpoint";
+  if (event == "checkpoint" || event == "steady") last_checkpoint = p;
+  if (!event.empty()) halt(event);
+}
+
+void FixFlowControl::halt(const std::string &event)
+{
+  set_string(stage_var, stage == TRANSIENT ? "transient" : stage == PRODUCTION ? "production" : "done");
+  set_string(event_var, event);
+  halted = true;
+  timer->force_timeout();
+}
+
+void FixFlowControl::post_run()
+{
+  if (halted) timer->reset_timeout();
+  halted = false;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFlowControl::update_eta()
+{
+  const double p = progress();
+  const double spent = wall_transient + wall_production;
+  const double covered = progress_transient_done + (stage == TRANSIENT ? p - stage_start : 0.0) +
+      (stage == PRODUCTION ? p - stage_start : 0.0);
+  if (!(covered > 0.0) || !(spent > 0.0)) {
+    eta_seconds = NaN;
+    return;
+  }
+  const double per = spent / covered;
+  double left = 0.0;
+  if (stage == TRANSIENT) {
+    // at least the blocks the steady-state test still needs, then the minimum production
+    const double per_block = (p - stage_start) / std::max<size_t>(1, history.size());
+    left = std::max(0.0, 4.0 - static_cast<double>(history.size())) * per_block + min_production;
+  } else if (stage == PRODUCTION) {
+    const double done = p - stage_start;
+    double needed = min_production;
+    if (target_value >= 0) {
+      const Estimate e = estimate(target_value);
+      if (std::isfinite(e.err) && e.mean != 0.0) {
+        const double rel = e.err / std::fabs(e.mean);
+        needed = std::max(needed, done * (rel / target_err) * (rel / target_err));
+      } else
+        needed = max_production;
+    }
+    needed = std::min(needed, max_production);
+    left = std::max(0.0, needed - done);
+  }
+  eta_seconds = left * per;
+}
+
+void FixFlowControl::print_block()
+{
+  update_eta();
+  if (comm->me != 0) return;
+  const double p = progress() - stage_start;
+  const size_t nb = history.size();
+  std::string line;
+  if (stage == TRANSIENT) {
+    line = fmt::format("flow/control: transient block {}, {} {:.3g} (max {:.3g})", nb, progress_label,
+                       p, max_transient);
+    for (size_t k = 0; k < values.size() && k < 2; ++k)
+      line += fmt::format("  {} = {:.4g}", values[k].name, history.back()[k]);
+    line += fmt::format("  steady = {}  ETA >= {}", steady_now() ? 1 : 0, hms(eta_seconds));
+  } else {
+    const char *name = stage == DONE ? "production done" : "production";
+    line = fmt::format("flow/control: {} block {}, {} {:.3g} of {:.3g}..{:.3g}", name, nb,
+                       progress_label, p, min_production, max_production);
+    for (size_t k = 0; k < values.size() && k < 2; ++k) {
+      const Estimate e = estimate(static_cast<int>(k));
+      line += fmt::format("  {} = {:.4g} +- {}", values[k].name, e.mean,
+                          std::isfinite(e.err) ? fmt::format("{:.2g}", e.err) : std::string("n/a"));
+    }
+    if (target_value >= 0) {
+      const Estimate e = estimate(target_value);
+      line += fmt::format("  {} rel err {} (target {:.3g})", values[target_value].name,
+                          std::isfinite(e.err) && e.mean != 0.0
+                              ? fmt::format("{:.3g}", e.err / std::fabs(e.mean))
+                              : std::string("n/a"),
+                          target_err);
+    }
+    line += stage == DONE ? fmt::format("  stop: {}", stop_rule) : "  ETA " + hms(eta_seconds);
+  }
+  utils::logmesg(lmp, line + "\n");
+}
+
+double FixFlowControl::compute_vector(int n)
+{
+  switch (n) {
+    case OUT_STAGE:
+      return stage;
+    case OUT_PROGRESS:
+      return progress() - stage_start;
+    case OUT_STAGE_PROGRESS:
+      return stage == TRANSIENT ? progress() - stage_start : progress_transient_done;
+    case OUT_ETA:
+      return std::isfinite(eta_seconds) ? eta_seconds : -1.0;
+    case OUT_BLOCKS:
+      return static_cast<double>(history.size());
+  }
+  return 0.0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+// a record item: NAME (the variable NAME), KEY:NAME (the variable NAME
+// under the key KEY) or KEY=TEXT (the text itself)
+std::string FixFlowControl::record_key(const std::string &item)
+{
+  const auto cut = item.find_first_of("=:");
+  return cut == std::string::npos ? item : item.substr(0, cut);
+}
+
+std::string FixFlowControl::record_text(const std::string &item) const
+{
+  const auto cut = item.find_first_of("=:");
+  if (cut != std::string::npos && item[cut] == '=') return item.substr(cut + 1);
+  const std::string name = cut == std::string::npos ? item : item.substr(cut + 1);
+  char *text = input->variable->retrieve(name.c_str());
+  if (!text) error->all(FLERR, "fix flow/control: record {}: no variable {}", item, name);
+  return text;
+}
+
+void FixFlowControl::write_summary()
+{
+  // summary: on screen and as JSON (rank 0 writes; all ranks agree on the numbers)
+  std::vector<Estimate> est;
+  for (size_t k = 0; k < values.size(); ++k) est.push_back(estimate(static_cast<int>(k)));
+  const double p = progress() - stage_start;
+  const double step_progress = total_samples > 0 ? p / (static_cast<double>(total_samples) * sample_every) : NaN;
+  if (comm->me != 0) return;
+
+  std::string screen = fmt::format("\n==================== flow/control summary ====================\n"
+                                   " production {} = {:.4g} in {} blocks; stop rule: {}\n",
+                                   progress_label, p, history.size(), stop_rule);
+  for (size_t k = 0; k < values.size(); ++k)
+    screen += fmt::format(" {:<12} = {:.6g} +/- {}\n", values[k].name, est[k].mean,
+                          std::isfinite(est[k].err) ? fmt::format("{:.3g}", est[k].err) : "n/a (" + est[k].why + ")");
+  screen += fmt::format(" transient {} = {:.4g} (steady state {})\n", progress_label, time_to_steady,
+                        steady_found ? "detected" : "NOT detected");
+  screen += "==============================================================\n";
+  utils::logmesg(lmp, screen);
+
+  if (summary_file.empty()) return;
+  std::vector<std::pair<std::string, std::string>> items;
+  auto add = [&](const std::string &key, const std::string &json) { items.emplace_back(key, json); };
+  for (size_t k = 0; k < values.size(); ++k) {
+    const auto &v = values[k];
+    add(v.name, json_number(est[k].mean));
+    add(v.name + "_err", json_number(est[k].err));
+    if (!std::isfinite(est[k].err)) add(v.name + "_err_reason", json_string(est[k].why));
+    add(v.name + "_tau_int", json_number(est[k].tau * sample_every * step_progress));
+    add(v.name + "_n_eff", json_number(est[k].neff));
+    // the block error of earlier versions (independent blocks assumed), for comparison
+    const size_t nb = history.size();
+    double s = 0.0, s2 = 0.0;
+    for (const auto &row : history) {
+      s += row[k];
+      s2 += row[k] * row[k];
+    }
+    const double var = nb > 1 ? std::max(0.0, s2 / nb - (s / nb) * (s / nb)) / (nb - 1) : NaN;
+    add(v.name + "_block_err", json_number(std::sqrt(var)));
+  }
+  add("error_method", json_string(fmt::format("integrated autocorrelation time, Sokal window c = {:g}", window_c)));
+  add(progress_label, json_number(p));
+  add("blocks", json_number(static_cast<double>(history.size())));
+  add("block_" + progress_label, json_number(p / std::max<size_t>(1, history.size())));
+  add("stop_rule", json_string(stop_rule));
+  add("min_" + progress_label, json_number(min_production));
+  add("max_" + progress_label, json_number(max_production));
+  add("target_err", target_value >= 0 ? json_number(target_err) : "null");
+  add("target", target_value >= 0 ? json_string(values[target_value].name) : "null");
+  add("time_to_steady", json_number(time_to_steady));
+  add("steady_detected", json_number(steady_found));
+  add("steps", json_number(static_cast<double>(update->ntimestep)));
+  add("production_steps", json_number(static_cast<double>(total_samples) * sample_every));
+  add("timestep", json_number(update->dt));
+  add("wall_transient", json_number(wall_transient));
+  add("wall_production", json_number(wall_production));
+  for (const auto &r : records) {
+    const std::string key = record_key(r);
+    const std::string text = record_text(r);
+    double x;
+    if (parse_number(text, x)) {
+      add(key, json_number(x));
+      if (!std::isfinite(x)) add(key + "_reason", json_string("not a finite number: " + text));
+    } else
+      add(key, json_string(text));
+  }
+  std::string out = "{\n";
+  for (size_t k = 0; k < items.size(); ++k)
+    out += "  " + json_string(items[k].first) + ": " + items[k].second + (k + 1 < items.size() ? ",\n" : "\n");
+  out += "}\n";
+  const std::string tmp = summary_file + ".tmp";
+  FILE *fp = fopen(tmp.c_str(), "w");
+  if (!fp) error->one(FLERR, "fix flow/control: cannot write {}: {}", tmp, utils::getsyserror());
+  fputs(out.c_str(), fp);
+  fclose(fp);
+  if (rename(tmp.c_str(), summary_file.c_str()) != 0)
+    error->one(FLERR, "fix flow/control: cannot rename {} to {}: {}", tmp, summary_file, utils::getsyserror());
+}
+
+/* ----------------------------------------------------------------------
+   restart: the whole state of the stages and of the production, so that
+   a run resumed from a checkpoint continues the same statistics
+------------------------------------------------------------------------- */
+
+void FixFlowControl::write_restart(FILE *fp)
+{
+  std::vector<double> d;
+  const size_t ns = series.size(), nv = values.size();
+  d.push_back(RESTART_VERSION);
+  d.push_back(ns);
+  d.push_back(nv);
+  d.push_back(stage);
+  d.push_back(started);
+  d.push_back(origin);
+  d.push_back(next_sample);
+  d.push_back(block_samples);
+  for (double x : block_sum) d.push_back(x);
+  d.push_back(history.size());
+  for (const auto &row : history)
+    for (double x : row) d.push_back(x);
+  d.push_back(stage_start);
+  d.push_back(time_to_steady);
+  d.push_back(steady_found);
+  d.push_back(last_checkpoint);
+  for (double x : total_sum) d.push_back(x);
+  d.push_back(total_samples);
+  d.push_back(bin_size);
+  d.push_back(bin_fill);
+  d.push_back(nbins);
+  for (double x : bins) d.push_back(x);
+  for (double x : bin_acc) d.push_back(x);
+  d.push_back(wall_transient);
+  d.push_back(wall_production);
+  d.push_back(progress_transient_done);
+  std::string text;
+  for (const auto &r : record_values) text += r + '\n';
+  d.push_back(text.size());
+  const int size = static_cast<int>(d.size() * sizeof(double) + text.size());
+  if (comm->me == 0) {
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(d.data(), sizeof(double), d.size(), fp);
+    fwrite(text.data(), 1, text.size(), fp);
+  }
+}
+
+void FixFlowControl::restart(char *buf)
+{
+  auto *d = reinterpret_cast<double *>(buf);
+  size_t i = 0;
+  auto next = [&]() { return d[i++]; };
+  if (static_cast<int>(next()) != RESTART_VERSION)
+    error->all(FLERR, "fix flow/control: the restart file holds a state of another version");
+  const auto ns = static_cast<size_t>(next()), nv = static_cast<size_t>(next());
+  if (ns != series.size() || nv != values.size())
+    error->all(FLERR, "fix flow/control: the restart file's state has {} variables and {} values, "
+               "this fix {} and {}: define the fix as in the run that wrote it", ns, nv,
+               series.size(), values.size());
+  stage = static_cast<int>(next());
+  started = static_cast<int>(next());
+  origin = static_cast<bigint>(next());
+  next_sample = static_cast<bigint>(next());
+  block_samples = static_cast<int>(next());
+  for (auto &x : block_sum) x = next();
+  const auto nh = static_cast<size_t>(next());
+  history.assign(nh, std::vector<double>(nv));
+  for (auto &row : history)
+    for (auto &x : row) x = next();
+  stage_start = next();
+  time_to_steady = next();
+  steady_found = static_cast<int>(next());
+  last_checkpoint = next();
+  for (auto &x : total_sum) x = next();
+  total_samples = static_cast<bigint>(next());
+  bin_size = static_cast<int>(next());
+  bin_fill = static_cast<int>(next());
+  nbins = static_cast<int>(next());
+  bins.resize(static_cast<size_t>(nbins) * ns);
+  for (auto &x : bins) x = next();
+  for (auto &x : bin_acc) x = next();
+  wall_transient = next();
+  wall_production = next();
+  progress_transient_done = next();
+  const auto ntext = static_cast<size_t>(next());
+  const std::string text(buf + i * sizeof(double), ntext);
+
+  // the parameters recorded by the run that wrote the state must be this run's
+  size_t pos = 0;
+  while (pos < text.size()) {
+    const size_t end = text.find('\n', pos);
+    const std::string line = text.substr(pos, end - pos);
+    pos = end + 1;
+    const auto eq = line.find('=');
+    const std::string key = line.substr(0, eq), old = line.substr(eq + 1);
+    for (const auto &now : record_values) {
+      if (now.substr(0, now.find('=')) != key) continue;
+      const std::string cur = now.substr(now.find('=') + 1);
+      double a, b;
+      const bool same = (parse_number(old, a) && parse_number(cur, b)) ? a == b : old == cur;
+      if (!same)
+        error->all(FLERR, "fix flow/control: the restart file was written with {} = {}, this run "
+                   "has {} = {}: pass the same value to continue it", key, old, key, cur);
+    }
+  }
+  set_string(stage_var, stage == TRANSIENT ? "transient" : stage == PRODUCTION ? "production" : "done");
+}
