@@ -28,6 +28,7 @@ set(COHESIVE_SOURCES
   src/fix_gear_sphere.cpp
   src/fix_shear_dilate.cpp
   src/fix_flow_control.cpp
+  src/check_var.cpp
   src/cohesive_plugin.cpp)
 
 # "2025.7.22.4" (wheel) or "20250204" (installed from source) -> "22 Jul 2025",

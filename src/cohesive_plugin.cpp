@@ -8,6 +8,7 @@
 #include "cohesive_plugin_abi.h"
 #include "cohesive_version.h"
 
+#include "check_var.h"
 #include "compute_contact_local.h"
 #include "fix_cohesive_history.h"
 #include "fix_flow_control.h"
@@ -49,6 +50,11 @@ static Fix *create_fix_flow_control(LAMMPS *lmp, int argc, char **argv)
   return new FixFlowControl(lmp, argc, argv);
 }
 
+static Command *create_check_var(LAMMPS *lmp)
+{
+  return new CheckVar(lmp);
+}
+
 static Compute *create_compute_contact_local(LAMMPS *lmp, int argc, char **argv)
 {
   return new ComputeContactLocal(lmp, argc, argv);
@@ -74,6 +80,8 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
        (cohesive_plugin_factory2 *) &create_fix_flow_control},
       {"compute", "contact/local", "per-contact forces of pair cohesive", nullptr,
        (cohesive_plugin_factory2 *) &create_compute_contact_local},
+      {"command", "check_var", "validation of deck variables",
+       (cohesive_plugin_factory1 *) &create_check_var, nullptr},
   };
   static std::string infos[sizeof(entries) / sizeof(entries[0])];
 

@@ -17,6 +17,7 @@ STYLES = {
     "Pair styles": ["cohesive"],
     "Fix styles": ["gear/sphere", "shear/dilate"],
     "Compute styles": ["contact/local"],
+    "Command styles": ["check_var"],
 }
 
 

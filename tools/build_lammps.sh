@@ -31,10 +31,10 @@ if [ ! -f "$lammps_dir/cmake/CMakeLists.txt" ] || [ ! -d "$lammps_dir/src" ]; th
 fi
 
 # one style per file pair: link every pair_/fix_/compute_ source and header,
-# and the version header they share
+# the command check_var, and the version header they share
 linked=0
 for f in "$here"/src/pair_*.{h,cpp} "$here"/src/fix_*.{h,cpp} "$here"/src/compute_*.{h,cpp} \
-  "$here"/src/cohesive_version.h; do
+  "$here"/src/check_var.{h,cpp} "$here"/src/cohesive_version.h; do
   [ -e "$f" ] || continue
   ln -sf "$f" "$lammps_dir/src/$(basename "$f")"
   linked=$((linked + 1))
