@@ -12,6 +12,7 @@ runs; those checks are tested at the end.
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -209,25 +210,299 @@ DECK_CASES = ([("shear.in", n, v) for n, v in SHEAR_CASES]
               + [("chute.in", n, v) for n, v in CHUTE_DECK_CASES])
 
 
-@pytest.mark.parametrize("deck, name, value", DECK_CASES,
-                         ids=[f"{d}:{n}={v}" for d, n, v in DECK_CASES])
-def test_deck_rejects(tmp_path, deck, name, value):
+def run_deck(tmp_path: Path, deck: str, timeout: float = TIMEOUT,
+             **variables: str) -> tuple[int, str, Path]:
+    """Run inputs/DECK with ``-var`` VARIABLES (deckdir and out by default):
+    exit code, screen output (stdout + stderr) and the run directory."""
     deck_path = INPUTS / deck
     assert deck_path.is_file(), deck_path
     out = tmp_path / "out"
-    cmd = [LMP, "-in", str(deck_path), "-nocite", "-var", "out", str(out),
-           "-var", "deckdir", f"{INPUTS}/", "-var", name, value]
+    variables = dict({"out": str(out), "deckdir": f"{INPUTS}/"}, **variables)
+    cmd = [LMP, "-in", str(deck_path), "-nocite", "-log", "none"]
+    for key, value in variables.items():
+        cmd += ["-var", key, value]
     proc = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True,
-                          timeout=TIMEOUT, env=dict(os.environ, OMP_NUM_THREADS="1"))
-    text = proc.stdout + proc.stderr
+                          timeout=timeout, env=dict(os.environ, OMP_NUM_THREADS="1"))
+    return proc.returncode, proc.stdout + proc.stderr, out
+
+
+def assert_variable_rejected(returncode: int, text: str, out: Path, name: str, value: str,
+                             expected: str | None = None) -> None:
+    """LAMMPS stopped with exit code 1 (an ERROR: no signal, crash or Python
+    traceback) on an ERROR line naming NAME = VALUE (and holding EXPECTED),
+    before anything was built or run."""
     tail = "\n".join(text.splitlines()[-20:])
-    assert proc.returncode > 0, f"exit code {proc.returncode}:\n{tail}"
-    lines = [line for line in text.splitlines() if line.startswith(f"ERROR: variable {name} ")]
-    assert lines, f"no line starting with 'ERROR: variable {name}':\n{tail}"
+    assert returncode == 1, f"exit code {returncode}:\n{tail}"
+    assert "Traceback" not in text and "Segmentation" not in text, tail
+    lines = [line for line in text.splitlines() if line.startswith("ERROR")]
+    assert lines, f"no ERROR line:\n{tail}"
+    assert lines[0].startswith(f"ERROR: variable {name} "), lines[0]
     assert f"= {value}" in lines[0], lines[0]
+    if expected is not None:
+        assert expected in lines[0], f"{expected!r} not in {lines[0]!r}"
     # refused before anything was built or run
     assert "Created" not in text and "Setting up" not in text, tail
     assert not (out / "summary.json").exists()
+
+
+@pytest.mark.parametrize("deck, name, value", DECK_CASES,
+                         ids=[f"{d}:{n}={v}" for d, n, v in DECK_CASES])
+def test_deck_rejects(tmp_path, deck, name, value):
+    returncode, text, out = run_deck(tmp_path, deck, **{name: value})
+    assert_variable_rejected(returncode, text, out, name, value)
+
+
+# ------------------------------------------- values that are not numbers,
+# integers or one of the accepted words (command check_var, docs/check_var.md):
+# the ERROR names the variable, its value and what is accepted
+
+DECK_MESSAGES = [
+    ("shear.in", "n", "abc", "expected an integer >= 16"),
+    ("shear.in", "n", "12.5", "expected an integer >= 16"),
+    ("shear.in", "n", "1e3", "expected an integer >= 16"),
+    ("shear.in", "I", "abc", "expected a number in (0, 1]"),
+    ("shear.in", "I", "2", "expected a number in (0, 1]"),
+    ("shear.in", "I", "0", "expected a number in (0, 1]"),
+    ("shear.in", "I", "nan", "expected a number in (0, 1]"),
+    ("shear.in", "I", "0.1x", "expected a number in (0, 1]"),
+    ("shear.in", "h0", "inf", "expected a number in (0, 0.01]"),
+    ("shear.in", "eta", "1,5", "expected a number >= 0"),
+    ("shear.in", "seed", "1.5", "expected an integer in (0, 899000000]"),
+    ("shear.in", "seed", "0", "expected an integer in (0, 899000000]"),
+    ("shear.in", "frames", "ten", "expected an integer >= 1"),
+    ("shear.in", "maxtransient", "40.5", "expected an integer >= 4"),
+    ("shear.in", "checkpoint", "-1", "expected a number >= 0"),
+    ("shear.in", "route", "foo", "accepted project, lammps"),
+    ("shear.in", "resume", "maybe", "accepted yes, no"),
+    ("shear.in", "kinetic", "1", "accepted yes, no"),
+    ("shear.in", "substep", "on", "accepted yes, no"),
+    ("shear.in", "integrator", "euler", "accepted gear, verlet"),
+    ("shear.in", "dtfactor", "4", "expected a number >= 5"),
+    ("shear_walls.in", "n", "abc", "expected an integer >= 16"),
+    ("shear_walls.in", "I", "abc", "expected a number in (0, 1]"),
+    ("chute.in", "theta", "abc", "expected a number in [0, 90)"),
+    ("chute.in", "L", "abc", "expected a number >= 5"),
+    ("chute.in", "nbase", "100", "expected an integer in [42, 62]"),
+    ("chute.in", "nbase", "50.5", "expected an integer in [42, 62]"),
+    ("chute.in", "n", "1e3", "expected an integer >= 16"),
+    ("chute.in", "ramp", "-1.5", "expected a number in [-1, 1]"),
+    ("chute.in", "kestop", "abc", "expected a number in (0, 1)"),
+    ("chute.in", "maxtransient", "4.5", "expected an integer >= 4"),
+    ("chute.in", "seed", "-3", "expected an integer in (0, 899000000]"),
+]
+
+
+@pytest.mark.parametrize("deck, name, value, expected", DECK_MESSAGES,
+                         ids=[f"{d}:{n}={v}" for d, n, v, _ in DECK_MESSAGES])
+def test_deck_names_value_and_range(tmp_path, deck, name, value, expected):
+    returncode, text, out = run_deck(tmp_path, deck, **{name: value})
+    assert_variable_rejected(returncode, text, out, name, value, expected)
+
+
+@pytest.mark.parametrize("deck", ["shear.in", "shear_walls.in", "chute.in"])
+def test_deck_names_a_missing_deckdir(tmp_path, deck):
+    missing = tmp_path / "nowhere"
+    returncode, text, out = run_deck(tmp_path, deck, deckdir=str(missing))
+    lib = "chute_params.in" if deck == "chute.in" else "params.in"
+    assert_variable_rejected(returncode, text, out, "deckdir", str(missing),
+                             f"{missing}/lib/{lib} not found; run from the repository root "
+                             "or pass -var deckdir /path/to/inputs")
+
+
+@pytest.mark.parametrize("deck, lib", [("shear_walls.in", "params.in"),
+                                       ("chute.in", "chute_params.in")])
+def test_deckdir_without_trailing_slash(tmp_path, deck, lib):
+    """-var deckdir /path/inputs finds inputs/lib/...: the run gets past
+    lib/LIB and lib/common.in, where a wrong e stops it."""
+    returncode, text, out = run_deck(tmp_path, deck, deckdir=str(INPUTS), e="0")
+    assert "inputslib" not in text, text[-2000:]
+    assert_variable_rejected(returncode, text, out, "e", "0", "expected a number in (0, 1]")
+
+
+def test_shear_deck_takes_deckdir_without_slash_and_other_spellings(tmp_path):
+    """A small shear run (as tests/test_shear_deck.py) to its summary with
+    deckdir without its trailing slash and I = .1, n = +200: the deck takes
+    them and writes them in plain form (summary.json is valid JSON)."""
+    returncode, text, out = run_deck(
+        tmp_path, "shear.in", timeout=300, deckdir=str(INPUTS), I=".1", n="+200",
+        h0="1e-4", strain="2", block="0.5", frames="10")
+    tail = "\n".join(text.splitlines()[-30:])
+    assert returncode == 0, tail
+    assert "ERROR" not in text, tail
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["I"] == 0.1 and summary["n"] == 200 and summary["strain"] == 2
+    assert f"variable deckdir = {INPUTS} redefined as {INPUTS}/" in text
+
+
+# ------------------------------------------- command check_var itself
+
+def check_var_deck(*lines: str) -> str:
+    return "\n".join(lines) + "\n"
+
+
+# (id, value of x, check_var arguments after the name, value printed after it)
+CHECK_VAR_ACCEPTS = [
+    ("leading_point", ".1", "number > 0 <= 1", "0.1"),
+    ("exponent", "1e-1", "number > 0 <= 1", "1e-1"),
+    ("trailing_zero", "0.10", "number > 0 <= 1", "0.10"),
+    ("plus_sign", "+1", "number > 0 <= 1", "1"),
+    ("trailing_point", "1.", "number >= 1 <= 1", "1"),
+    ("negative_leading_point", "-.5", "number >= -1 < 0", "-0.5"),
+    ("large_plain", "1.e5", "number", "100000"),
+    ("bounds_inclusive", "0", "number >= 0 <= 0", "0"),
+    ("no_bounds", "-3.5", "number", "-3.5"),
+    ("integer", "16", "integer >= 16", "16"),
+    ("integer_plus", "+16", "integer >= 16", "16"),
+    ("integer_leading_zero", "016", "integer >= 16 < 17", "16"),
+    ("integer_negative", "-2", "integer > -3 < 0", "-2"),
+    ("choice", "lammps", "choice project lammps", "lammps"),
+    ("choice_with_hint", "no", "choice yes no hint 'a hint'", "no"),
+]
+
+
+@pytest.mark.parametrize("value, args, printed", [c[1:] for c in CHECK_VAR_ACCEPTS],
+                         ids=[c[0] for c in CHECK_VAR_ACCEPTS])
+def test_check_var_accepts(lammps, value, args, printed):
+    run = lammps(check_var_deck(f"variable x index {value}", f"check_var x {args}",
+                                "print \"x=[${x}]\""), timeout=TIMEOUT, check=False)
+    assert run.returncode == 0, run.stdout[-2000:]
+    assert f"x=[{printed}]" in run.stdout, run.stdout[-2000:]
+
+
+# (id, value of x, check_var arguments after the name, expected ERROR)
+CHECK_VAR_REJECTS = [
+    ("not_a_number", "abc", "number > 0 <= 1", "variable x = abc: expected a number in (0, 1]"),
+    ("above", "2", "number > 0 <= 1", "variable x = 2: expected a number in (0, 1]"),
+    ("strict_lower", "0", "number > 0", "variable x = 0: expected a number > 0"),
+    ("strict_upper", "90", "number >= 0 < 90", "variable x = 90: expected a number in [0, 90)"),
+    ("nan", "nan", "number", "variable x = nan: expected a number"),
+    ("inf", "inf", "number", "variable x = inf: expected a number"),
+    ("overflow", "1e999", "number", "variable x = 1e999: expected a number"),
+    ("hex", "0x10", "number", "variable x = 0x10: expected a number"),
+    ("trailing_garbage", "1.5abc", "number", "variable x = 1.5abc: expected a number"),
+    ("empty_exponent", "1e", "number", "variable x = 1e: expected a number"),
+    ("lone_point", ".", "number", "variable x = .: expected a number"),
+    ("empty", "''", "number", 'variable x = "": expected a number'),
+    ("integer_fraction", "12.5", "integer >= 16", "variable x = 12.5: expected an integer >= 16"),
+    ("integer_exponent", "1e3", "integer", "variable x = 1e3: expected an integer"),
+    ("integer_point_zero", "16.0", "integer", "variable x = 16.0: expected an integer"),
+    ("integer_too_large", "99999999999999999999", "integer",
+     "variable x = 99999999999999999999: expected an integer"),
+    ("integer_range", "3", "integer >= 16 <= 20", "variable x = 3: expected an integer in [16, 20]"),
+    ("choice", "foo", "choice project lammps", "variable x = foo: accepted project, lammps"),
+    ("choice_case", "Yes", "choice yes no", "variable x = Yes: accepted yes, no"),
+    ("hint", "-1", "number >= 0 hint 'the friction'",
+     "variable x = -1: expected a number >= 0; the friction"),
+]
+
+
+@pytest.mark.parametrize("value, args, expected", [c[1:] for c in CHECK_VAR_REJECTS],
+                         ids=[c[0] for c in CHECK_VAR_REJECTS])
+def test_check_var_rejects(lammps, value, args, expected):
+    run = lammps(check_var_deck(f"variable x index {value}", f"check_var x {args}",
+                                "print REACHED"), timeout=TIMEOUT, check=False)
+    assert_lammps_error(run, "ERROR: " + expected)
+    assert "REACHED" not in run.stdout.replace("print REACHED", "")
+    assert "Traceback" not in run.stdout
+
+
+def test_check_var_missing_variable(lammps):
+    run = lammps("check_var nosuch number > 0\n", timeout=TIMEOUT, check=False)
+    assert_lammps_error(run, "ERROR: variable nosuch is not defined")
+
+
+def test_check_var_atom_style_variable(lammps):
+    run = lammps("variable a atom x\ncheck_var a number\n", timeout=TIMEOUT, check=False)
+    assert_lammps_error(run, "variable a is an atom- or vector-style variable")
+
+
+def test_check_var_equal_style_variable(lammps):
+    """An equal-style variable is checked on its value, and left as it is."""
+    run = lammps("variable a equal 2*8\ncheck_var a integer >= 16\nprint \"a=[${a}]\"\n",
+                 timeout=TIMEOUT, check=False)
+    assert run.returncode == 0, run.stdout[-2000:]
+    assert "a=[16]" in run.stdout and "redefined" not in run.stdout
+
+
+# the command's own arguments: (id, check_var arguments, expected ERROR)
+CHECK_VAR_SYNTAX = [
+    ("no_kind", "check_var x", "Illegal check_var command: usage: check_var NAME"),
+    ("nothing", "check_var", "Illegal check_var command: usage: check_var NAME"),
+    ("unknown_kind", "check_var x real > 0",
+     "check_var x: unknown kind 'real'; accepted: number, integer, choice, directory"),
+    ("unknown_bound", "check_var x number = 1",
+     "check_var x number: unknown argument '='; accepted: > A or >= A, < B or <= B"),
+    ("bound_without_value", "check_var x number >", "check_var x: '>' needs a value"),
+    ("bound_not_a_number", "check_var x number > abc",
+     "check_var x number: the bound of '>' must be a number, got 'abc'"),
+    ("bound_nan", "check_var x number < nan",
+     "check_var x number: the bound of '<' must be a number, got 'nan'"),
+    ("integer_bound_fraction", "check_var x integer >= 1.5",
+     "check_var x integer: the bound of '>=' must be an integer, got '1.5'"),
+    ("two_lower_bounds", "check_var x number >= 1 > 0",
+     "check_var x: two lower bounds ('>= 1' and '> 0')"),
+    ("two_upper_bounds", "check_var x number < 1 <= 2",
+     "check_var x: two upper bounds ('< 1' and '<= 2')"),
+    ("empty_range", "check_var x number > 1 < 1", "check_var x: the range (1, 1) is empty"),
+    ("empty_range_reversed", "check_var x number >= 2 <= 1",
+     "check_var x: the range [2, 1] is empty"),
+    ("empty_integer_range", "check_var x integer > 1 < 2",
+     "check_var x: the range (1, 2) is empty"),
+    ("hint_not_last", "check_var x number hint 'a hint' > 0",
+     "check_var x number: unknown argument 'hint'"),
+    ("choice_without_words", "check_var x choice", "check_var x choice: give the accepted words"),
+    ("choice_only_hint", "check_var x choice hint 'a hint'",
+     "check_var x choice: give the accepted words"),
+    ("directory_two_files", "check_var x directory a b",
+     "check_var x directory: takes one FILE, got 2 words after 'directory'"),
+    ("directory_absolute_file", "check_var x directory /etc/passwd",
+     "check_var x directory: FILE '/etc/passwd' must be relative to the folder"),
+]
+
+
+@pytest.mark.parametrize("command, expected", [c[1:] for c in CHECK_VAR_SYNTAX],
+                         ids=[c[0] for c in CHECK_VAR_SYNTAX])
+def test_check_var_syntax(lammps, command, expected):
+    # x holds a valid value for every kind: only the arguments are wrong
+    run = lammps(check_var_deck("variable x index 1", command, "print REACHED"),
+                 timeout=TIMEOUT, check=False)
+    assert_lammps_error(run, "ERROR: " + expected)
+    assert "Traceback" not in run.stdout
+
+
+@pytest.mark.parametrize("written, folder", [
+    ("{tmp}/inputs", "{tmp}/inputs/"),
+    ("{tmp}/inputs/", "{tmp}/inputs/"),
+    ("{tmp}/inputs///", "{tmp}/inputs/"),
+    ("inputs", "inputs/"),
+])
+def test_check_var_directory(lammps, tmp_path, written, folder):
+    """NAME is redefined with exactly one trailing slash; FILE is found in it."""
+    (tmp_path / "inputs" / "lib").mkdir(parents=True)
+    (tmp_path / "inputs" / "lib" / "params.in").write_text("print 'PARAMS READ'\n")
+    written, folder = written.format(tmp=tmp_path), folder.format(tmp=tmp_path)
+    if not written.startswith("/"):    # relative to the run folder, tmp_path/run1
+        (tmp_path / "run1").mkdir()
+        (tmp_path / "run1" / "inputs").symlink_to(tmp_path / "inputs")
+    run = lammps(check_var_deck(f"variable d index {written}",
+                                "check_var d directory lib/params.in",
+                                "print \"d=[${d}]\"", "include ${d}lib/params.in"),
+                 timeout=TIMEOUT, check=False)
+    assert run.returncode == 0, run.stdout[-2000:]
+    assert f"d=[{folder}]" in run.stdout and "PARAMS READ" in run.stdout, run.stdout[-2000:]
+
+
+def test_check_var_directory_rejects(lammps, tmp_path):
+    (tmp_path / "inputs").mkdir()
+    run = lammps(check_var_deck(f"variable d index {tmp_path}/inputs",
+                                "check_var d directory lib/params.in hint 'pass -var d DIR'"),
+                 timeout=TIMEOUT, check=False)
+    assert_lammps_error(run, f"ERROR: variable d = {tmp_path}/inputs: "
+                             f"{tmp_path}/inputs/lib/params.in not found; pass -var d DIR")
+    run = lammps(check_var_deck(f"variable d index {tmp_path}/nowhere", "check_var d directory"),
+                 timeout=TIMEOUT, check=False)
+    assert_lammps_error(run, f"ERROR: variable d = {tmp_path}/nowhere: no folder "
+                             f"{tmp_path}/nowhere/")
 
 
 # ------------------------------------------- fix shear/dilate and fix gear/sphere
