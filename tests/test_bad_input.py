@@ -278,6 +278,8 @@ DECK_MESSAGES = [
     ("shear.in", "substep", "on", "accepted yes, no"),
     ("shear.in", "integrator", "euler", "accepted gear, verlet"),
     ("shear.in", "dtfactor", "4", "expected a number >= 5"),
+    ("shear.in", "px", "abc", "expected an integer >= 0"),
+    ("shear.in", "px", "-1", "expected an integer >= 0"),
     ("shear_walls.in", "n", "abc", "expected an integer >= 16"),
     ("shear_walls.in", "I", "abc", "expected a number in (0, 1]"),
     ("chute.in", "theta", "abc", "expected a number in [0, 90)"),
