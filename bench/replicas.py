@@ -32,6 +32,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -50,9 +51,12 @@ def lmp_binary() -> str:
     return str(local) if local.exists() else "lmp"
 
 
-def run_one(out: Path, eta: float, seed: int, lmp: str, deckdir: Path) -> dict:
-    """One replica; its summary.json (run again only if missing)."""
-    rdir = out / f"eta{eta:g}" / f"seed{seed}"
+def run_shear(rdir: Path, variables: dict, lmp: str, deckdir: Path,
+              keep: tuple[str, ...] = ("summary.json",)) -> dict:
+    """One run of the shear deck in rdir/run; the files ``keep`` are moved
+    to rdir, the rest (dumps, restarts) deleted.  Not run again if
+    rdir/summary.json exists.  Returns the summary, with the process's wall
+    time as "wall_total" (closing included)."""
     summary = rdir / "summary.json"
     if summary.is_file():
         return json.loads(summary.read_text())
@@ -61,18 +65,28 @@ def run_one(out: Path, eta: float, seed: int, lmp: str, deckdir: Path) -> dict:
         shutil.rmtree(work)
     work.mkdir(parents=True)
     cmd = [lmp, "-in", str(deckdir / "shear.in"), "-nocite", "-log", "none",
-           "-var", "deckdir", str(deckdir) + "/", "-var", "out", str(work),
-           "-var", "eta", str(eta), "-var", "seed", str(seed)]
-    for key, value in PARAMS.items():
+           "-var", "deckdir", str(deckdir) + "/", "-var", "out", str(work)]
+    for key, value in variables.items():
         cmd += ["-var", key, str(value)]
+    t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
+    wall = time.perf_counter() - t0
     (rdir / "screen_tail.txt").write_text("\n".join((proc.stdout + proc.stderr).splitlines()[-40:]) + "\n")
     if proc.returncode != 0 or not (work / "summary.json").is_file():
-        raise RuntimeError(f"replica eta={eta:g} seed={seed} failed (exit {proc.returncode}); see "
-                           f"{rdir / 'screen_tail.txt'}")
-    shutil.copy(work / "summary.json", summary)
-    shutil.rmtree(work)             # dumps and restart files: not kept
-    return json.loads(summary.read_text())
+        raise RuntimeError(f"{rdir} failed (exit {proc.returncode}); see {rdir / 'screen_tail.txt'}")
+    data = json.loads((work / "summary.json").read_text())
+    data["wall_total"] = wall
+    for name in keep:
+        if name != "summary.json" and (work / name).exists():
+            shutil.move(str(work / name), str(rdir / name))
+    summary.write_text(json.dumps(data, indent=1) + "\n")
+    shutil.rmtree(work)
+    return data
+
+
+def run_one(out: Path, eta: float, seed: int, lmp: str, deckdir: Path) -> dict:
+    """One replica; its summary.json (run again only if missing)."""
+    return run_shear(out / f"eta{eta:g}" / f"seed{seed}", dict(PARAMS, eta=eta, seed=seed), lmp, deckdir)
 
 
 def rms_ratio(xs: list[float], sigmas: list[float]) -> float:

@@ -327,12 +327,13 @@ def test_shear_deck_takes_deckdir_without_slash_and_other_spellings(tmp_path):
     them and writes them in plain form (summary.json is valid JSON)."""
     returncode, text, out = run_deck(
         tmp_path, "shear.in", timeout=300, deckdir=str(INPUTS), I=".1", n="+200",
-        h0="1e-4", strain="2", block="0.5", frames="10")
+        h0="1e-4", strain="2", block="0.5", frames="10", target_err="0")
     tail = "\n".join(text.splitlines()[-30:])
     assert returncode == 0, tail
     assert "ERROR" not in text, tail
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["I"] == 0.1 and summary["n"] == 200 and summary["strain"] == 2
+    assert summary["I"] == 0.1 and summary["n"] == 200 and summary["min_strain"] == 2
+    assert summary["stop_rule"] == "min_strain"
     assert f"variable deckdir = {INPUTS} redefined as {INPUTS}/" in text
 
 
