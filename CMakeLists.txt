@@ -28,6 +28,7 @@ set(COHESIVE_SOURCES
   src/fix_gear_sphere.cpp
   src/fix_shear_dilate.cpp
   src/fix_flow_control.cpp
+  src/flow_statistics.cpp
   src/check_var.cpp
   src/cohesive_plugin.cpp)
 

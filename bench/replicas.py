@@ -5,8 +5,10 @@ Runs the default shear deck (n = 800, I = 0.1, h0 = 1e-5, gear, tau_c/50)
 at eta = 0, 30, 70 with seeds 1..S (independent random gases) and a fixed
 production strain (target_err 0: a stop on the error itself would bias the
 test), then asks of each quantity X (mu*, nu) and each error estimator
-(``X_err``: integrated autocorrelation time, the default; ``X_block_err``:
-independent blocks of strain 1, the estimator of earlier versions):
+(``X_err``: the default of fix flow/control, the larger of ``X_err_autocorr``,
+Sokal's autocorrelation window, and ``X_err_blocking``, automated blocking;
+``X_block_err``: independent blocks of strain 1, the estimator of earlier
+versions):
 
     r = sqrt( N/(N-1) * mean_i ((x_i - xbar)/sigma_i)^2 )
 
@@ -39,7 +41,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 STATES = (0, 30, 70)
 QUANTITIES = ("mu_star", "nu")
-ESTIMATORS = ("err", "block_err")
+ESTIMATORS = ("err", "err_autocorr", "err_blocking", "block_err")
 PARAMS = {"n": 800, "I": 0.1, "h0": 1e-5, "strain": 10, "target_err": 0, "frames": 1}
 
 
@@ -86,7 +88,8 @@ def run_shear(rdir: Path, variables: dict, lmp: str, deckdir: Path,
 
 def run_one(out: Path, eta: float, seed: int, lmp: str, deckdir: Path) -> dict:
     """One replica; its summary.json (run again only if missing)."""
-    return run_shear(out / f"eta{eta:g}" / f"seed{seed}", dict(PARAMS, eta=eta, seed=seed), lmp, deckdir)
+    return run_shear(out / f"eta{eta:g}" / f"seed{seed}", dict(PARAMS, eta=eta, seed=seed), lmp, deckdir,
+                     keep=("summary.json", "series.txt"))
 
 
 def rms_ratio(xs: list[float], sigmas: list[float]) -> float:
@@ -120,14 +123,16 @@ def analyse(runs: dict[float, list[dict]]) -> dict:
 
 
 def markdown(res: dict) -> str:
-    lines = ["| η | quantity | replicas | mean | replica std | mean σ (autocorr.) | rms (autocorr.) "
-             "| mean σ (blocks) | rms (blocks) | τ_int (strain) | 0.8 ≤ rms ≤ 1.25 |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    heads = {"err": "default", "err_autocorr": "autocorr.", "err_blocking": "blocking",
+             "block_err": "blocks of 1"}
+    lines = ["| η | quantity | replicas | mean | replica std | "
+             + " | ".join(f"σ {heads[e]} (mean) | rms {heads[e]}" for e in ESTIMATORS)
+             + " | 0.8 ≤ rms ≤ 1.25 (default) |",
+             "|---|---|---|---|---|" + "---|---|" * len(ESTIMATORS) + "---|"]
     for r in res["table"]:
+        cells = " | ".join(f"{r['mean_' + e]:.4f} | {r['rms_' + e]:.2f}" for e in ESTIMATORS)
         lines.append(f"| {r['eta']:g} | {r['quantity']} | {r['replicas']} | {r['mean']:.4f} | "
-                     f"{r['replica_std']:.4f} | {r['mean_err']:.4f} | {r['rms_err']:.2f} | "
-                     f"{r['mean_block_err']:.4f} | {r['rms_block_err']:.2f} | {r['tau_int_mean']:.3f} | "
-                     f"{'yes' if r['pass'] else 'NO'} |")
+                     f"{r['replica_std']:.4f} | {cells} | {'yes' if r['pass'] else 'NO'} |")
     return "\n".join(lines) + "\n"
 
 

@@ -21,6 +21,8 @@
 
 #include "fix_flow_control.h"
 
+#include "flow_statistics.h"
+
 #include "comm.h"
 #include "error.h"
 #include "input.h"
@@ -109,7 +111,7 @@ std::string hms(double seconds)
 FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), sample_every(0), block_steps(0), progress_label("strain"), iprogress(-1),
     min_production(10.0), max_production(40.0), max_transient(40.0), checkpoint_every(0.0),
-    target_value(-1), target_err(0.0), window_c(5.0), stage_var("stage"), event_var("event"),
+    target_value(-1), target_err(0.0), window_c(5.0), error_method(ERR_MAX), stage_var("stage"), event_var("event"),
     maxbins(4096), stage(TRANSIENT), started(0), origin(0), next_sample(0), block_samples(0),
     stage_start(0.0), time_to_steady(NaN), steady_found(0), last_checkpoint(0.0),
     total_samples(0), bin_size(1), bin_fill(0), nbins(0), wall_transient(0.0),
@@ -120,7 +122,8 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
       "fix flow/control: usage: fix ID group flow/control sample N block N progress v_name "
       "value NAME v_a [v_b q] ... [steady NAME abs|rel TOL] ... [production MIN MAX] "
       "[transient MAX] [target NAME ERR] [checkpoint X] [label WORD] [window C] "
-      "[stage VAR] [event VAR] [summary FILE] [record NAME|KEY=TEXT ...]";
+      "[errors autocorr|blocking|max] [series FILE] [stage VAR] [event VAR] [summary FILE] "
+      "[record NAME|KEY:VAR|KEY=TEXT ...]";
   if (narg < 9) error->all(FLERR, usage);
 
   auto need = [&](int iarg, int n, const char *kw) {
@@ -139,7 +142,7 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
   };
   const char *keywords[] = {"sample", "block",      "progress", "value",  "steady",
                             "production", "transient", "target", "checkpoint", "label",
-                            "window", "stage",      "event",    "summary", "record"};
+                            "window", "stage",      "event",    "summary", "record", "errors", "series"};
   auto is_keyword = [&](const char *s) {
     for (const char *kw : keywords)
       if (strcmp(s, kw) == 0) return true;
@@ -239,6 +242,22 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
       need(iarg, 1, "window");
       window_c = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
       if (window_c < 1.0) error->all(FLERR, "fix flow/control: window = {}: must be >= 1", window_c);
+      iarg += 2;
+    } else if (kw == "errors") {
+      need(iarg, 1, "errors");
+      const std::string m = arg[iarg + 1];
+      if (m == "autocorr")
+        error_method = ERR_AUTOCORR;
+      else if (m == "blocking")
+        error_method = ERR_BLOCKING;
+      else if (m == "max")
+        error_method = ERR_MAX;
+      else
+        error->all(FLERR, "fix flow/control: errors {}: accepted autocorr, blocking, max", m);
+      iarg += 2;
+    } else if (kw == "series") {
+      need(iarg, 1, "series");
+      series_file = arg[iarg + 1];
       iarg += 2;
     } else if (kw == "stage") {
       need(iarg, 1, "stage");
@@ -408,16 +427,16 @@ double FixFlowControl::block_value(const Value &v, const std::vector<double> &su
 }
 
 /* ----------------------------------------------------------------------
-   mean and standard error of value k over the production.  The series
-   u_i = B^q a_i + q A B^(q-1) b_i (the linearisation of <a><b>^q about the
-   production means A, B) of the bins has the variance of the mean
-   C(0) tau / N, tau = 1 + 2 sum_{t=1}^{W} C(t)/C(0) with the smallest
-   window W >= c tau(W) (Sokal's automatic windowing).
+   mean and standard error of value k over the production: the error of
+   the mean of the series u_i = B^q a_i + q A B^(q-1) b_i of the bins (the
+   linearisation of <a><b>^q about the production means A, B), from
+   Sokal's autocorrelation window, from automated blocking, or the larger
+   of the two (keyword errors; flow_statistics.h)
 ------------------------------------------------------------------------- */
 
 FixFlowControl::Estimate FixFlowControl::estimate(int k) const
 {
-  Estimate e{NaN, NaN, NaN, NaN, ""};
+  Estimate e{NaN, NaN, NaN, NaN, NaN, NaN, ""};
   const Value &v = values[k];
   if (total_samples == 0) {
     e.why = "no production samples";
@@ -441,43 +460,28 @@ FixFlowControl::Estimate FixFlowControl::estimate(int k) const
   std::vector<double> u(N);
   const double ca = v.b >= 0 ? std::pow(B, v.q) : 1.0;
   const double cb = v.b >= 0 ? v.q * A * std::pow(B, v.q - 1.0) : 0.0;
-  double mean = 0.0;
-  for (int i = 0; i < N; ++i) {
-    u[i] = ca * bins[i * ns + v.a] + (v.b >= 0 ? cb * bins[i * ns + v.b] : 0.0);
-    mean += u[i];
-  }
-  mean /= N;
-  for (auto &x : u) x -= mean;
-  auto cov = [&](int t) {
-    double s = 0.0;
-    for (int i = 0; i + t < N; ++i) s += u[i] * u[i + t];
-    return s / N;
-  };
-  const double c0 = cov(0);
-  if (c0 <= 0.0) {    // a constant series: no fluctuation, no error
-    e.err = 0.0;
-    e.tau = 1.0;
-    e.neff = N;
+  for (int i = 0; i < N; ++i) u[i] = ca * bins[i * ns + v.a] + (v.b >= 0 ? cb * bins[i * ns + v.b] : 0.0);
+  const auto sokal = FlowStatistics::autocorrelation_window(u, window_c);
+  const auto blocking = FlowStatistics::automated_blocking(u);
+  e.err_autocorr = sokal.err;
+  e.err_blocking = blocking.err;
+  const FlowStatistics::MeanError *use = &sokal;
+  if (error_method == ERR_BLOCKING)
+    use = &blocking;
+  else if (error_method == ERR_MAX)
+    use = (std::isfinite(blocking.err) && !(blocking.err <= sokal.err)) ? &blocking : &sokal;
+  if (error_method == ERR_MAX && !(std::isfinite(sokal.err) && std::isfinite(blocking.err))) {
+    e.why = !std::isfinite(sokal.err) ? "autocorrelation window: " + sokal.why
+                                      : "automated blocking: " + blocking.why;
     return e;
   }
-  double tau = 1.0;
-  int window = 0;
-  for (int t = 1; t < N / 2; ++t) {
-    tau += 2.0 * cov(t) / c0;
-    if (t >= window_c * tau) {
-      window = t;
-      break;
-    }
-  }
-  if (window == 0) {
-    e.why = fmt::format("the correlation time is not resolved: no window W < {} bins with "
-                        "W >= {} tau (the production is too short)", N / 2, window_c);
+  if (!std::isfinite(use->err)) {
+    e.why = use->why;
     return e;
   }
-  if (tau < 1.0 / N) tau = 1.0 / N;    // anticorrelated noise: at least one sample's worth
-  e.tau = tau * bin_size;    // in samples
-  e.neff = N / tau;
-  e.err = std::sqrt(c0 * tau / N);
+  e.err = use->err;
+  e.tau = use->tau * bin_size;    // in samples
+  e.neff = N / use->tau;
   return e;
 }
 
@@ -710,6 +714,7 @@ void FixFlowControl::write_summary()
   screen += "==============================================================\n";
   utils::logmesg(lmp, screen);
 
+  if (!series_file.empty()) write_series();
   if (summary_file.empty()) return;
   std::vector<std::pair<std::string, std::string>> items;
   auto add = [&](const std::string &key, const std::string &json) { items.emplace_back(key, json); };
@@ -718,6 +723,8 @@ void FixFlowControl::write_summary()
     add(v.name, json_number(est[k].mean));
     add(v.name + "_err", json_number(est[k].err));
     if (!std::isfinite(est[k].err)) add(v.name + "_err_reason", json_string(est[k].why));
+    add(v.name + "_err_autocorr", json_number(est[k].err_autocorr));
+    add(v.name + "_err_blocking", json_number(est[k].err_blocking));
     add(v.name + "_tau_int", json_number(est[k].tau * sample_every * step_progress));
     add(v.name + "_n_eff", json_number(est[k].neff));
     // the block error of earlier versions (independent blocks assumed), for comparison
@@ -730,7 +737,14 @@ void FixFlowControl::write_summary()
     const double var = nb > 1 ? std::max(0.0, s2 / nb - (s / nb) * (s / nb)) / (nb - 1) : NaN;
     add(v.name + "_block_err", json_number(std::sqrt(var)));
   }
-  add("error_method", json_string(fmt::format("integrated autocorrelation time, Sokal window c = {:g}", window_c)));
+  add("error_method",
+      json_string(error_method == ERR_AUTOCORR
+                      ? fmt::format("integrated autocorrelation time, Sokal window c = {:g}", window_c)
+                      : error_method == ERR_BLOCKING
+                      ? std::string("automated blocking (Jonsson 2018)")
+                      : fmt::format("the larger of: integrated autocorrelation time (Sokal window "
+                                    "c = {:g}), automated blocking (Jonsson 2018)",
+                                    window_c)));
   add(progress_label, json_number(p));
   add("blocks", json_number(static_cast<double>(history.size())));
   add("block_" + progress_label, json_number(p / std::max<size_t>(1, history.size())));
@@ -767,6 +781,23 @@ void FixFlowControl::write_summary()
   fclose(fp);
   if (rename(tmp.c_str(), summary_file.c_str()) != 0)
     error->one(FLERR, "fix flow/control: cannot rename {} to {}: {}", tmp, summary_file, utils::getsyserror());
+}
+
+// the production's bins (one line per bin, one column per sampled variable),
+// for estimators of one's own; rank 0 only
+void FixFlowControl::write_series()
+{
+  FILE *fp = fopen(series_file.c_str(), "w");
+  if (!fp) error->one(FLERR, "fix flow/control: cannot write {}: {}", series_file, utils::getsyserror());
+  fmt::print(fp, "# fix flow/control {}: production bins of {} samples ({} steps each)\n# {}\n", id,
+             bin_size, static_cast<bigint>(bin_size) * sample_every, utils::join_words(series, " "));
+  const size_t ns = series.size();
+  for (int i = 0; i < nbins; ++i) {
+    std::string line;
+    for (size_t k = 0; k < ns; ++k) line += (k ? " " : "") + json_number(bins[i * ns + k]);
+    fmt::print(fp, "{}\n", line);
+  }
+  fclose(fp);
 }
 
 /* ----------------------------------------------------------------------

@@ -46,6 +46,7 @@ class FixFlowControl : public Fix {
   // and for a unit test through the summary)
   struct Estimate {
     double mean, err, tau, neff;
+    double err_autocorr, err_blocking;    // the two estimators (err is one of them, or the larger)
     std::string why;    // non-empty: err is not available, and why
   };
 
@@ -75,6 +76,9 @@ class FixFlowControl : public Fix {
   int target_value;
   double target_err;
   double window_c;
+  enum { ERR_AUTOCORR, ERR_BLOCKING, ERR_MAX };
+  int error_method;
+  std::string series_file;
   std::string stage_var, event_var, summary_file;
   std::vector<std::string> records;
   int maxbins;
@@ -119,6 +123,7 @@ class FixFlowControl : public Fix {
   void print_block();
   void update_eta();
   void write_summary();
+  void write_series();
   std::string record_text(const std::string &) const;
   static std::string record_key(const std::string &);
 };

@@ -67,6 +67,10 @@ def test_error_and_correlation_time_of_an_ou_process(ou_run):
     # the estimate of one run scatters by ~ sqrt(2 W / N_bins) ~ 15 % here
     assert s["u_err"] == pytest.approx(analytic, rel=0.3), (s["u_err"], analytic)
     assert s["u_tau_int"] == pytest.approx(2 * DAMP, rel=0.3), s["u_tau_int"]
+    # both estimators find it, and the reported error is the larger
+    assert s["u_err_autocorr"] == pytest.approx(analytic, rel=0.3)
+    assert s["u_err_blocking"] == pytest.approx(analytic, rel=0.4)
+    assert s["u_err"] == max(s["u_err_autocorr"], s["u_err_blocking"])
     # the mean is 1 within a few of its errors
     assert abs(s["u"] - 1.0) < 4 * analytic
     # blocks of 20 time units = 20 correlation times: the block error is honest here too

@@ -34,7 +34,7 @@ fi
 # the command check_var, and the version header they share
 linked=0
 for f in "$here"/src/pair_*.{h,cpp} "$here"/src/fix_*.{h,cpp} "$here"/src/compute_*.{h,cpp} \
-  "$here"/src/check_var.{h,cpp} "$here"/src/cohesive_version.h; do
+  "$here"/src/check_var.{h,cpp} "$here"/src/flow_statistics.{h,cpp} "$here"/src/cohesive_version.h; do
   [ -e "$f" ] || continue
   ln -sf "$f" "$lammps_dir/src/$(basename "$f")"
   linked=$((linked + 1))

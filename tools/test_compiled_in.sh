@@ -78,7 +78,7 @@ show_help() {
   "$1" -h > "$2"
   sed -n 1,3p "$2"
   grep -E "^MPI v" "$2" || true
-  grep -E -w -o "cohesive|gear/sphere|shear/dilate|contact/local|check_var" "$2" | sort -u | tr '\n' ' '
+  grep -E -w -o "cohesive|gear/sphere|shear/dilate|contact/local|flow/control|check_var" "$2" | sort -u | tr '\n' ' '
   echo
 }
 

@@ -1,0 +1,38 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   lammps-cohesive: dense flows of cohesive grains in LAMMPS
+   SPDX-License-Identifier: GPL-2.0-or-later
+
+   Standard errors of the mean of a correlated series (equally spaced
+   samples), used by fix flow/control.  Pure functions, no LAMMPS state.
+------------------------------------------------------------------------- */
+
+#ifndef LMP_COHESIVE_FLOW_STATISTICS_H
+#define LMP_COHESIVE_FLOW_STATISTICS_H
+
+#include <string>
+#include <vector>
+
+namespace LAMMPS_NS {
+namespace FlowStatistics {
+
+  struct MeanError {
+    double err;     // standard error of the mean (NaN: not available)
+    double tau;     // integrated autocorrelation time in samples (err^2 = var tau / n)
+    std::string why;    // set when err is NaN
+  };
+
+  // Sokal's automatic window: tau = 1 + 2 sum_{t=1}^{W} rho(t), W the
+  // smallest lag with W >= c tau(W); not available if W would reach n/2
+  MeanError autocorrelation_window(const std::vector<double> &x, double c);
+
+  // Automated blocking (Jonsson, Phys. Rev. E 98, 043304, 2018): the series
+  // is halved by averaging pairs until the statistic M_j of the remaining
+  // levels' lag-1 autocorrelations falls below the 99 % quantile of
+  // chi^2 with (levels left) degrees of freedom; the error is that of the
+  // block means at that level.  Uses the last 2^d samples (d maximal).
+  MeanError automated_blocking(const std::vector<double> &x);
+
+}    // namespace FlowStatistics
+}    // namespace LAMMPS_NS
+
+#endif
