@@ -10,7 +10,13 @@
 - the Slurm job array: ``bash -n``, its #SBATCH lines, and task 1 run with a
   stand-in ``srun`` that records its arguments and runs them;
 - campaign files and run folders the runner must refuse, and the deck's own
-  refusals of resume without a checkpoint and checkpoints on route lammps.
+  refusals of resume without a checkpoint and checkpoints on route lammps;
+- continuation (``continuation = true``): the chains of neighbours (for each
+  I a chain over eta, the chains' first points linked along I), each
+  continued point started with ``-var from`` its predecessor's run directory
+  (its log reads that final.restart), a failed predecessor's successors from
+  a random gas (said in stdout.txt and --list), resumed points that keep
+  the start they had, the Slurm waves, the refusal on the chute deck.
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ import csv
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -304,3 +311,277 @@ def test_campaign_files_of_the_repository(tmp_path):
     script = sweep.write_slurm(full)
     assert subprocess.run(["bash", "-n", str(script)]).returncode == 0
     assert f"#SBATCH --array=1-{len(full.points)}%100\n" in script.read_text()
+
+
+# ---------------------------------------------------------------- continuation
+
+#: the tiny grid, each point continued from its neighbour
+CHAINED = TINY.replace('name = "tiny"\n', 'name = "chained"\ncontinuation = true\n')
+
+
+def _points(text: str, tmp_path: Path) -> dict:
+    camp = sweep.load_campaign(_campaign(tmp_path, text), results=tmp_path / "r")
+    return {p.ident: p for p in camp.points}
+
+
+def test_chain_order(tmp_path):
+    """For each I a chain over increasing eta, the chains' first points linked
+    along increasing I, whatever the order of the grid's lists; other grid
+    variables (seed) are separate families; without continuation nothing."""
+    text = CHAINED.replace("grid = {{ I = [0.2, 0.3], eta = [0, 10] }}",
+                           "grid = {{ seed = [1, 2], I = [0.3, 0.1, 0.2], eta = [10, 0, 5] }}")
+    pts = _points(text, tmp_path)
+    assert len(pts) == 18
+    for seed in (1, 2):
+        pred = {k.split("/")[1].replace(f"seed{seed}_", ""): (v.predecessor or "").split("/")[-1]
+                .replace(f"seed{seed}_", "") for k, v in pts.items() if f"seed{seed}_" in k}
+        assert pred == {
+            "I0.1_eta0": "", "I0.1_eta5": "I0.1_eta0", "I0.1_eta10": "I0.1_eta5",
+            "I0.2_eta0": "I0.1_eta0", "I0.2_eta5": "I0.2_eta0", "I0.2_eta10": "I0.2_eta5",
+            "I0.3_eta0": "I0.2_eta0", "I0.3_eta5": "I0.3_eta0", "I0.3_eta10": "I0.3_eta5"}
+    assert all(p.continuation for p in pts.values())
+    # the waves of a fresh campaign: the wavefront of the (I, eta) grid, so
+    # that after the first point 2, then 3 points can run at once
+    todo = list(pts.values())
+    levels = sweep.chain_levels(todo, {p: "new" for p in pts})
+    assert levels["shear/seed1_I0.1_eta0"] == 0 and levels["shear/seed2_I0.1_eta0"] == 0
+    assert levels["shear/seed1_I0.3_eta10"] == 4
+    assert sorted(v for k, v in levels.items() if "seed1" in k) == [0, 1, 1, 2, 2, 2, 3, 3, 4]
+    # a finished predecessor frees its successors (a resumed point waits for nothing)
+    states = {p: "new" for p in pts}
+    states["shear/seed1_I0.1_eta0"] = "analyze"
+    states["shear/seed1_I0.2_eta0"] = "resumable"
+    waits = sweep.pending_predecessors(todo, states)
+    assert "shear/seed1_I0.1_eta5" not in waits and "shear/seed1_I0.2_eta0" not in waits
+    assert waits["shear/seed1_I0.3_eta0"] == "shear/seed1_I0.2_eta0"
+    # eta alone: one chain; a sweep may turn the campaign's continuation off
+    text = CHAINED + ('[[sweep]]\nname = "b"\ndeck = "shear"\ngrid = {{ eta = [3, 1, 2] }}\n'
+                      '[[sweep]]\nname = "c"\ndeck = "shear"\ncontinuation = false\n'
+                      'grid = {{ eta = [1, 2] }}\n')
+    pts = _points(text, tmp_path)
+    assert [pts[f"b/eta{e}"].predecessor for e in (1, 2, 3)] == [None, "b/eta1", "b/eta2"]
+    assert not pts["c/eta2"].continuation and pts["c/eta2"].predecessor is None
+    assert all(p.predecessor is None for p in _points(TINY, tmp_path).values())
+
+
+@pytest.fixture(scope="module")
+def chained_grid(tmp_path_factory):
+    work = tmp_path_factory.mktemp("chained")
+    camp = _campaign(work, CHAINED)
+    _cohesive("sweep", camp, "--results", work / "results", "--jobs", 2, "--quiet", cwd=work)
+    return work, camp
+
+
+def _start_lines(run_dir: Path) -> list[str]:
+    return [ln for ln in (run_dir / "stdout.txt").read_text(errors="replace").splitlines()
+            if ln.startswith("### ")]
+
+
+def test_continued_points_start_from_their_predecessor(chained_grid):
+    work, camp = chained_grid
+    root = work / "results" / "chained" / "shear"
+    expected = {"I0.2_eta0": None, "I0.2_eta10": "I0.2_eta0", "I0.3_eta0": "I0.2_eta0",
+                "I0.3_eta10": "I0.3_eta0"}
+    rows = {r["key"]: r for r in json.loads((root.parent / "table.json").read_text())}
+    assert set(rows) == set(expected)
+    for key, pred in expected.items():
+        run_dir = root / key
+        (line,) = _start_lines(run_dir)
+        log = (run_dir / "log.lammps").read_text(errors="replace")
+        params = json.loads((run_dir / "params.json").read_text())
+        timing = json.loads((run_dir / "timing.json").read_text())
+        summary = json.loads((run_dir / "summary.json").read_text())
+        assert (run_dir / "final.restart").is_file()
+        read = re.findall(r"^read_restart\s+(\S*final\.restart)$", log, re.M)
+        if pred is None:
+            assert " -var from " not in line and "random gas (the first point" in line
+            assert read == [] and "fix             closing" in log    # closed a random gas
+            assert params["start"] == {"from": None, "planned": None,
+                                       "note": "random gas (the first point of its chain)"}
+            assert rows[key]["predecessor"] == ""
+        else:
+            # the command names the predecessor's run directory (relative to
+            # the point's own: the folder may move between kill and resume) ...
+            assert f" -var from ../{pred} " in line and f"start (from shear/{pred})" in line
+            # ... and the deck read its final state (no closing of a random gas)
+            assert read == [f"../{pred}/final.restart"] and "Reading restart file" in log
+            assert "fix             closing" not in log
+            assert params["start"]["from"] == f"shear/{pred}" == params["start"]["planned"]
+            assert timing["from"] == f"shear/{pred}" and summary["from"] == f"../{pred}"
+            assert rows[key]["predecessor"] == f"shear/{pred}"
+        # the table's new columns
+        for col in ("stop_rule", "strain", "min_strain", "time_to_steady", "wall_transient",
+                    "wall_production", "predecessor", "start"):
+            assert col in rows[key], (key, col)
+        assert rows[key]["strain"] == summary["strain"] >= 2       # the production done
+        assert rows[key]["stop_rule"] == "min_strain"
+    proc = _cohesive("sweep", camp, "--results", work / "results", "--list", cwd=work)
+    assert "done       shear/I0.3_eta10  [from shear/I0.3_eta0]" in proc.stdout, proc.stdout
+
+
+def _failing_lmp(tmp_path: Path, pattern: str) -> Path:
+    """An lmp that fails for the points whose command matches `pattern`."""
+    path = tmp_path / "lmp-failing"
+    path.write_text(f'#!/bin/sh\ncase " $* " in *"{pattern}"*) echo "ERROR: injected failure"; '
+                    f'exit 3;; esac\nexec {LMP} "$@"\n')
+    path.chmod(0o755)
+    return path
+
+
+def test_failed_predecessor_and_resumed_points_keep_their_start(tmp_path):
+    camp = _campaign(tmp_path, CHAINED)
+    results = tmp_path / "results"
+    root = results / "chained" / "shear"
+    # the chain's first point fails: its two successors start from random gases
+    env = dict(_env(), COHESIVE_LMP=str(_failing_lmp(tmp_path, " -var I 0.2 -var eta 0 ")))
+    proc = subprocess.run(COHESIVE + ["sweep", str(camp), "--results", str(results), "--jobs",
+                                      "2", "--quiet"], cwd=tmp_path, capture_output=True,
+                          text=True, env=env, timeout=600)
+    assert proc.returncode == 2 and "1 point(s) failed" in proc.stderr, proc.stderr
+    assert "shear/I0.2_eta0: lmp exited with 3" in proc.stderr
+    note = "random gas: the predecessor shear/I0.2_eta0 failed"
+    assert f"shear/I0.3_eta0: {note}" in proc.stderr
+    for key in ("I0.2_eta10", "I0.3_eta0"):
+        (line,) = _start_lines(root / key)
+        assert f"start ({note})" in line and " -var from " not in line
+        log = (root / key / "log.lammps").read_text(errors="replace")
+        assert "fix             closing" in log and not re.search(r"^read_restart.*final", log, re.M)
+        assert json.loads((root / key / "params.json").read_text())["start"] == \
+            {"from": None, "planned": "shear/I0.2_eta0", "note": note}
+    (line,) = _start_lines(root / "I0.3_eta10")
+    assert " -var from ../I0.3_eta0 " in line
+    listing = _cohesive("sweep", camp, "--results", results, "--list", cwd=tmp_path).stdout
+    assert "failed     shear/I0.2_eta0" in listing and f"done       shear/I0.3_eta0  [{note}]" in listing
+
+    # make two points resumable (their checkpoints kept, summary and analysis
+    # gone) and run the campaign again with the real lmp: the failed point
+    # reruns; the resumed points keep their start, the random gas of I0.3_eta0
+    # although its predecessor is finished now, and -var from ../I0.3_eta0 of
+    # I0.3_eta10 (the deck refuses a checkpoint resumed with another from)
+    ref = json.loads((root / "I0.3_eta10" / "summary.json").read_text())
+    for key in ("I0.3_eta0", "I0.3_eta10"):
+        for name in ("summary.json", "analysis.json"):
+            (root / key / name).unlink()
+    listing = _cohesive("sweep", camp, "--results", results, "--list", cwd=tmp_path).stdout
+    assert "resumable  shear/I0.3_eta10  [from shear/I0.3_eta0]" in listing
+    _cohesive("sweep", camp, "--results", results, "--jobs", 2, "--quiet", cwd=tmp_path)
+    first = _start_lines(root / "I0.2_eta0")[-1]
+    assert "start (random gas (the first point of its chain))" in first
+    resumed = _start_lines(root / "I0.3_eta0")[-1]
+    assert f"resume ({note})" in resumed and " -var from " not in resumed
+    resumed = _start_lines(root / "I0.3_eta10")[-1]
+    assert "resume (from shear/I0.3_eta0)" in resumed and " -var from ../I0.3_eta0 " in resumed
+    assert len(_start_lines(root / "I0.2_eta10")) == 1         # done: not run again
+    assert json.loads((root / "I0.3_eta0" / "params.json").read_text())["start"]["note"] == note
+    timing = json.loads((root / "I0.3_eta10" / "timing.json").read_text())
+    assert timing["resumed"] is True and timing["from"] == "shear/I0.3_eta0"
+    wall = {"wall_transient", "wall_production"}
+    got = json.loads((root / "I0.3_eta10" / "summary.json").read_text())
+    assert {k: v for k, v in got.items() if k not in wall} == \
+        {k: v for k, v in ref.items() if k not in wall}
+    rows = {r["key"]: r for r in json.loads((root.parent / "table.json").read_text())}
+    assert len(rows) == 4 and rows["I0.3_eta0"]["predecessor"] == ""
+    assert rows["I0.3_eta10"]["predecessor"] == "shear/I0.3_eta0"
+
+
+def _decks_folder(tmp_path: Path, chute_text: str) -> Path:
+    """A decks folder with the repository's lib/ and shear deck and a stand-in chute.in."""
+    inputs = tmp_path / "decks"
+    inputs.mkdir()
+    (inputs / "lib").symlink_to(INPUTS / "lib")
+    (inputs / "shear.in").symlink_to(INPUTS / "shear.in")
+    (inputs / "chute.in").write_text(chute_text)
+    return inputs
+
+
+CHUTE = 'name = "x"\ninputs = "{inputs}"\n{top}[[sweep]]\nname = "c"\ndeck = "chute"\n' \
+        'checkpoint = 0\n{sweep}grid = {{ Bog = [0, 10] }}\n'
+
+
+@pytest.mark.parametrize("top, sw", [("", "continuation = true\n"),
+                                     ("continuation = true\n", "")],
+                         ids=["sweep", "campaign-wide"])
+def test_continuation_refused_on_the_chute_deck(tmp_path, top, sw):
+    inputs = _decks_folder(tmp_path, "# a chute deck without continuation\n")
+    path = tmp_path / "c.toml"
+    path.write_text(CHUTE.format(inputs=inputs, top=top, sweep=sw))
+    proc = _cohesive("sweep", path, "--results", tmp_path / "r", check=False, cwd=tmp_path)
+    assert proc.returncode == 2 and proc.stderr.startswith("cohesive sweep: error:")
+    assert "sweep 1 (c): continuation = true, but the chute deck" in proc.stderr
+    assert "does not take -var from" in proc.stderr
+    assert "set continuation = false in this sweep" in proc.stderr
+    assert not (tmp_path / "r").exists()
+    # the sweep's own false wins over the campaign's true
+    path.write_text(CHUTE.format(inputs=inputs, top=top, sweep="continuation = false\n"))
+    proc = _cohesive("sweep", path, "--results", tmp_path / "r", "--list", cwd=tmp_path)
+    assert proc.stdout.count("new") == 2
+    # a chute deck that takes -var from is accepted
+    (inputs / "chute.in").write_text('if "${fromgas} == 0" then "jump SELF continuation"\n')
+    path.write_text(CHUTE.format(inputs=inputs, top=top, sweep=sw))
+    proc = _cohesive("sweep", path, "--results", tmp_path / "r", "--list", cwd=tmp_path)
+    assert "new        c/Bog10  [after c/Bog0]" in proc.stdout, proc.stdout
+    # the repository's chute deck, as long as it does not take -var from
+    if not sweep.deck_takes_from(INPUTS, "chute"):
+        path.write_text(CHUTE.format(inputs=INPUTS, top=top, sweep=sw))
+        proc = _cohesive("sweep", path, "--results", tmp_path / "r", check=False, cwd=tmp_path)
+        assert proc.returncode == 2 and "does not take -var from" in proc.stderr
+
+
+@pytest.mark.parametrize("text, expected", [
+    ('continuation = "yes"\n', "continuation = 'yes': must be true or false"),
+    ('continuation = true\nvars = { from = "x" }\n', "from is set by the runner"),
+], ids=["not a boolean", "from in vars"])
+def test_bad_continuation(tmp_path, text, expected):
+    path = tmp_path / "bad.toml"
+    path.write_text(f'inputs = "{INPUTS}"\nname = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\n'
+                    + text)
+    proc = _cohesive("sweep", path, "--results", tmp_path / "r", check=False, cwd=tmp_path)
+    assert proc.returncode == 2 and expected in proc.stderr, proc.stderr
+
+
+def test_deck_from_takes_a_path_with_dots(tmp_path):
+    """-var from names a run folder as the runner does (../I0.1_eta0): the deck
+    looks for its final.restart (LAMMPS's if compared words only: stod)."""
+    proc = _deck(tmp_path, "-var", "from", "../I0.1_no-such")
+    assert proc.returncode == 1
+    assert ("ERROR: variable from = ../I0.1_no-such: ../I0.1_no-such/final.restart not found"
+            in proc.stdout), proc.stdout[-1500:]
+
+
+def test_slurm_waves_of_continued_points(tmp_path):
+    camp = sweep.load_campaign(_campaign(tmp_path, CHAINED), results=tmp_path / "results")
+    submit = sweep.write_slurm(camp)
+    folder = submit.parent
+    assert submit.name == "submit.sh"
+    waves = [(folder / f"points.{k}.txt").read_text().split() for k in range(3)]
+    assert waves == [["shear/I0.2_eta0"], ["shear/I0.2_eta10", "shear/I0.3_eta0"],
+                     ["shear/I0.3_eta10"]]
+    assert not (folder / "points.3.txt").exists()
+    sbatch = folder / "sweep.sbatch"
+    for script in (submit, sbatch):
+        assert subprocess.run(["bash", "-n", str(script)]).returncode == 0
+    assert "#SBATCH --array=1-1\n" in sbatch.read_text()
+    # submit.sh with a stand-in sbatch: each wave after the one before
+    bindir = tmp_path / "bin"
+    bindir.mkdir()
+    log = tmp_path / "sbatch.log"
+    (bindir / "sbatch").write_text(f'#!/bin/sh\necho "$*" >> {log}\n'
+                                   f'echo "$(wc -l < {log});cluster"\n')
+    (bindir / "sbatch").chmod(0o755)
+    res = subprocess.run(["bash", str(submit)], capture_output=True, text=True,
+                         env=dict(os.environ, PATH=f"{bindir}:{os.environ['PATH']}"))
+    assert res.returncode == 0, res.stderr
+    calls = log.read_text().splitlines()
+    assert calls == [f"--parsable --array=1-1 {sbatch} {folder / 'points.0.txt'}",
+                     f"--parsable --array=1-2 --dependency=afterany:1 {sbatch} "
+                     f"{folder / 'points.1.txt'}",
+                     f"--parsable --array=1-1 --dependency=afterany:2 {sbatch} "
+                     f"{folder / 'points.2.txt'}"]
+    assert "wave 2: job 3, 1 point(s)" in res.stdout
+    # a task of wave 1 reads its line from the wave's file (stand-in python)
+    text = sbatch.read_text().replace(sys.executable, "echo")
+    (folder / "echo.sbatch").write_text(text)
+    res = subprocess.run(["bash", str(folder / "echo.sbatch"), str(folder / "points.1.txt")],
+                         capture_output=True, text=True,
+                         env=dict(os.environ, SLURM_ARRAY_TASK_ID="2"))
+    assert res.returncode == 0 and '--point shear/I0.3_eta0 --launcher srun' in res.stdout

@@ -13,6 +13,7 @@ A campaign file (TOML) names its sweeps; each sweep is one deck and a grid::
     grid = { I = [0.01, 0.1], eta = [0, 30], seed = [2026] }
     checkpoint = 2                    # strain between checkpoints (shear decks)
     np = 1                            # MPI ranks per point
+    continuation = true               # chains of neighbours (also campaign-wide)
 
 Every point gets its own run directory ``<results>/<campaign>/<sweep>/<key>``,
 the key made of the grid values (``I0.1_eta30_seed2026``), with
@@ -22,6 +23,14 @@ the key made of the grid values (``I0.1_eta30_seed2026``), with
 campaign's; a point with a checkpoint resumes from it (the dumps are first cut
 back to the checkpoint's step), and the shear decks make a resumed run the
 same, bit for bit, as an uninterrupted one (``inputs/lib/checkpoint.in``).
+
+With ``continuation = true`` (per sweep, or campaign-wide; decks that take
+``-var from``) the points of a sweep form chains of neighbours: for each I a
+chain over increasing eta, the chains' first points linked along increasing
+I (``plan_chains``); each point starts from the final state of its
+predecessor (``-var from``) once that one has finished, from a random gas if
+it failed.  The choice is recorded in ``params.json`` (``start``), so a
+resumed point continues the same run.
 
 Local mode runs the pending points over the cores (``--jobs``) with a
 progress bar.  ``--slurm`` writes a job-array script and runs nothing: each
@@ -37,6 +46,7 @@ import csv
 import itertools
 import json
 import os
+import queue
 import re
 import shlex
 import shutil
@@ -44,17 +54,25 @@ import subprocess
 import sys
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
 DECKS = {"shear": "shear.in", "walls": "shear_walls.in", "chute": "chute.in"}
 #: decks whose runs checkpoint and resume (the chute deck does not, yet)
 CHECKPOINTING = {"shear", "walls"}
-#: summary.json keys copied into the table (when the deck writes them)
+#: summary.json keys copied into the table (when the deck writes them); "strain"
+#: is the production done (it replaces the deck variable strain, an alias of
+#: min_strain, which the summary gives as min_strain)
 SUMMARY_KEYS = ("mu_star", "mu_star_err", "nu", "nu_err", "Z", "Z_err", "P0_over_P",
-                "P0_over_P_err", "I_local", "I_local_err", "time_to_steady",
-                "steady_detected", "steps", "timestep")
+                "P0_over_P_err", "I_local", "I_local_err", "stop_rule", "strain",
+                "min_strain", "max_strain", "target_err", "time_to_steady",
+                "steady_detected", "wall_transient", "wall_production", "steps",
+                "production_steps", "timestep")
+#: the variables a chain of continued points runs along, per deck, in the
+#: order of the links: a chain over the first (cohesion: eta, Bo_g) for each
+#: value of the second (I; the chute's slope), the chains' first points linked
+#: along the second
+CHAIN_VARS = {"shear": ("eta", "I"), "walls": ("eta", "I"), "chute": ("Bog", "theta")}
 #: analysis.json keys copied into the table
 ANALYSIS_KEYS = ("localisation_D", "localisation_D_noise", "localisation_D_excess",
                  "shear_rate_max", "localised", "delta_nu", "ell_nu", "ell_p", "eps_p", "ell_v", "mu_star_normal",
@@ -80,12 +98,17 @@ class Point:
     run_dir: Path
     checkpoint: float
     np: int
+    #: start each point from its predecessor's final state (-var from)
+    continuation: bool = False
+    #: ident (sweep/key) of the planned predecessor, None: a chain's first point
+    predecessor: str | None = None
 
     @property
     def ident(self) -> str:
         return f"{self.sweep}/{self.key}"
 
     def params(self) -> dict:
+        """What identifies the point's results (params.json without its start)."""
         return {"deck": self.deck, "vars": self.variables, "checkpoint": self.checkpoint}
 
 
@@ -160,6 +183,9 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
     sweeps = spec.get("sweep")
     if not isinstance(sweeps, list) or not sweeps:
         raise CampaignError(f"{path}: no [[sweep]] tables")
+    continuation_all = spec.get("continuation", False)
+    if not isinstance(continuation_all, bool):
+        raise CampaignError(f"{path}: continuation = {continuation_all!r}: must be true or false")
     seen: set[str] = set()
     for k, sw in enumerate(sweeps):
         where = f"{path}: sweep {k + 1}"
@@ -180,9 +206,21 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
                 raise CampaignError(f"{where} ({sname}): grid.{var} must be a non-empty list")
             if var in fixed:
                 raise CampaignError(f"{where} ({sname}): {var} is both in vars and in grid")
+        continuation = sw.get("continuation", continuation_all)
+        if not isinstance(continuation, bool):
+            raise CampaignError(f"{where} ({sname}): continuation = {continuation!r}: must be "
+                                "true or false")
+        if continuation and not deck_takes_from(inputs, deck):
+            raise CampaignError(
+                f"{where} ({sname}): continuation = true, but the {deck} deck "
+                f"({inputs / DECKS[deck]}) does not take -var from (it cannot start from "
+                f"another run's final state); set continuation = false in this sweep")
+        runner_vars = ("out", "deckdir", "resume", "checkpoint") + (("from",) if continuation
+                                                                     else ())
         for var in list(fixed) + list(grid):
-            if var in ("out", "deckdir", "resume", "checkpoint"):
-                raise CampaignError(f"{where} ({sname}): {var} is set by the runner")
+            if var in runner_vars:
+                raise CampaignError(f"{where} ({sname}): {var} is set by the runner"
+                                    + (" (continuation = true)" if var == "from" else ""))
         checkpoint = float(sw.get("checkpoint", 2.0 if deck in CHECKPOINTING else 0.0))
         if checkpoint < 0:
             raise CampaignError(f"{where} ({sname}): checkpoint = {checkpoint}: the strain "
@@ -194,14 +232,75 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
         if np_ < 1:
             raise CampaignError(f"{where} ({sname}): np = {np_}: need at least 1 MPI rank")
         names = list(grid)
+        points = []
         for values in itertools.product(*(grid[v] for v in names)):
             g = dict(zip(names, values))
             variables = {k: _number(v) for k, v in {**fixed, **g}.items()}
             key = _key(g) if g else "point"
-            camp.points.append(Point(sweep=sname, deck=deck, key=key, variables=variables,
-                                     grid=g, run_dir=camp.root / sname / key,
-                                     checkpoint=checkpoint, np=np_))
+            points.append(Point(sweep=sname, deck=deck, key=key, variables=variables,
+                                grid=g, run_dir=camp.root / sname / key,
+                                checkpoint=checkpoint, np=np_, continuation=continuation))
+        if continuation:
+            for p, pred in zip(points, plan_chains(points)):
+                p.predecessor = pred
+        camp.points += points
     return camp
+
+
+def deck_takes_from(inputs: Path, deck: str) -> bool:
+    """Whether a deck starts from another run's final state with -var from
+    (its text tests ${fromgas} or ${from}, or includes lib/continuation.in:
+    shear.in and shear_walls.in do, chute.in not yet)."""
+    try:
+        text = (Path(inputs) / DECKS[deck]).read_text(errors="replace")
+    except OSError:
+        return False
+    return re.search(r"\$\{from(gas)?\}|lib/continuation\.in", text) is not None
+
+
+def _chain_value(v, name: str) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        raise CampaignError(f"continuation: the chains run along {name}, whose values must "
+                            f"be numbers (got {v!r})") from None
+
+
+def plan_chains(points: list[Point]) -> list[str | None]:
+    """The predecessor (ident) of each point of one sweep, None for the first
+    point of a family.
+
+    A family is the points that share every grid value other than eta and I
+    (CHAIN_VARS; for the chute Bo_g and theta): seeds, friction, ... are never
+    mixed, each is a tree of its own.  In a family, for each I the points form
+    a chain over increasing eta; the chains' first points (the lowest eta)
+    are linked along increasing I.  The family is thus a tree rooted at
+    (lowest I, lowest eta): every point but the root starts from a finished
+    neighbour, and once the root is done the points ready to run grow by one
+    per finished point (the wavefront of the (I, eta) grid), so --jobs keeps
+    its cores busy after the first point.  The chain of the lowest I (the
+    costliest points: most steps per strain) starts first."""
+    families: dict[tuple, list[Point]] = {}
+    for p in points:
+        along, across = CHAIN_VARS.get(p.deck, ("eta", "I"))
+        fam = tuple((k, _number(v)) for k, v in p.grid.items() if k not in (along, across))
+        families.setdefault(fam, []).append(p)
+    pred: dict[str, str | None] = {}
+    for members in families.values():
+        along, across = CHAIN_VARS.get(members[0].deck, ("eta", "I"))
+        by_i: dict[float, list[Point]] = {}
+        for p in members:
+            i = _chain_value(p.variables[across], across) if across in p.grid else 0.0
+            by_i.setdefault(i, []).append(p)
+        heads: list[Point] = []
+        for i in sorted(by_i):
+            chain = sorted(by_i[i], key=lambda p: _chain_value(p.variables[along], along)
+                           if along in p.grid else 0.0)
+            pred[chain[0].ident] = heads[-1].ident if heads else None
+            for a, b in zip(chain, chain[1:]):
+                pred[b.ident] = a.ident
+            heads.append(chain[0])
+    return [pred[p.ident] for p in points]
 
 
 # ---------------------------------------------------------------- one point
@@ -214,6 +313,7 @@ def status(point: Point) -> str:
     params_file = point.run_dir / "params.json"
     if params_file.is_file():
         old = json.loads(params_file.read_text())
+        old.pop("start", None)     # how the run started, not what it is (recorded_start)
         if old != point.params():
             raise CampaignError(
                 f"{point.run_dir}: holds a run with other parameters ({old}); the campaign "
@@ -225,6 +325,60 @@ def status(point: Point) -> str:
     if (point.run_dir / "FAILED").is_file():
         return "failed"
     return "new"
+
+
+def recorded_start(point: Point) -> dict | None:
+    """The start a run in the point's folder was given (params.json "start":
+    ``from``, the ident of the point it continues or None for a random gas;
+    ``planned``, the predecessor of the chain; ``note``), None if not recorded
+    (a run of continuation = false)."""
+    params_file = point.run_dir / "params.json"
+    if not params_file.is_file():
+        return None
+    return json.loads(params_file.read_text()).get("start")
+
+
+def finished(camp: Campaign, ident: str) -> bool:
+    """Whether the point `ident` of the campaign has a finished run (its
+    summary.json, params of the campaign) with a final.restart to continue from."""
+    match = [p for p in camp.points if p.ident == ident]
+    if not match:
+        return False
+    try:
+        st = status(match[0])
+    except CampaignError:
+        return False
+    return st in ("done", "analyze") and (match[0].run_dir / "final.restart").is_file()
+
+
+def plan_start(camp: Campaign, point: Point) -> dict | None:
+    """How a point that runs afresh (new or failed) starts: None without
+    continuation; else from its predecessor if that one finished, else from a
+    random gas, with the reason in ``note``."""
+    if not point.continuation:
+        return None
+    pred = point.predecessor
+    if pred is None:
+        return {"from": None, "planned": None, "note": "random gas (the first point of its chain)"}
+    if finished(camp, pred):
+        return {"from": pred, "planned": pred, "note": f"from {pred}"}
+    match = [p for p in camp.points if p.ident == pred]
+    if match and (match[0].run_dir / "FAILED").is_file():
+        why = "failed"
+    elif match and (match[0].run_dir / "summary.json").is_file():
+        why = "left no final.restart"
+    else:
+        why = "has not finished"
+    return {"from": None, "planned": pred, "note": f"random gas: the predecessor {pred} {why}"}
+
+
+def from_dir(camp: Campaign, point: Point, start: dict | None) -> str | None:
+    """The -var from of a start: the predecessor's run directory relative to
+    the point's own (the run's working directory), so that a results folder
+    moved between a checkpoint and its resume still names the same run."""
+    if not start or not start.get("from"):
+        return None
+    return os.path.relpath(camp.root / start["from"], point.run_dir)
 
 
 def checkpoint_step(run_dir: Path) -> int:
@@ -313,8 +467,9 @@ def launcher_command(launcher: str, np_: int) -> list[str]:
 
 
 def point_command(camp: Campaign, point: Point, resume: bool, launcher: str = "auto",
-                  lmp: str | None = None) -> list[str]:
-    """The command line that runs (or resumes) a point."""
+                  lmp: str | None = None, start: dict | None = None) -> list[str]:
+    """The command line that runs (or resumes) a point; ``start`` (plan_start,
+    recorded_start) adds -var from with the predecessor's run directory."""
     if launcher == "auto":
         launcher = "mpirun" if point.np > 1 else "none"
     cmd = launcher_command(launcher, point.np) + [
@@ -323,6 +478,9 @@ def point_command(camp: Campaign, point: Point, resume: bool, launcher: str = "a
         "-var", "deckdir", str(camp.inputs) + "/", "-var", "out", str(point.run_dir)]
     for k, v in point.variables.items():
         cmd += ["-var", k, v]
+    source = from_dir(camp, point, start)
+    if source is not None:
+        cmd += ["-var", "from", source]
     if point.deck in CHECKPOINTING:
         cmd += ["-var", "checkpoint", _number(point.checkpoint)]
         cmd += ["-var", "resume", "yes" if resume else "no"]
@@ -330,40 +488,67 @@ def point_command(camp: Campaign, point: Point, resume: bool, launcher: str = "a
 
 
 def run_point(camp: Campaign, point: Point, launcher: str = "auto", lmp: str | None = None,
-              analyze: bool = True) -> dict:
+              analyze: bool = True, on_run_end=None, notify=None) -> dict:
     """Run, resume or just analyse one point; returns its table row.
 
     The deck's screen output goes to run_dir/stdout.txt (appended across
     attempts); a failed run leaves run_dir/FAILED with the exit code and the
-    last lines, and raises CampaignError."""
-    st = status(point)
+    last lines, and raises CampaignError.  A point that runs afresh starts as
+    plan_start says; a resumed one as its params.json recorded.
+    ``on_run_end(ok)`` is called once the deck has ended (before the
+    analysis): the points continuing this one may start; ``notify(text)``
+    gets the start of a point whose predecessor failed."""
+    try:
+        st = status(point)
+    except CampaignError:
+        if on_run_end is not None:
+            on_run_end(False)
+        raise
     point.run_dir.mkdir(parents=True, exist_ok=True)
-    (point.run_dir / "params.json").write_text(json.dumps(point.params(), indent=1))
+    start = plan_start(camp, point) if st in ("new", "failed") else recorded_start(point)
+    params = point.params()
+    if start is not None:
+        params["start"] = start
+    (point.run_dir / "params.json").write_text(json.dumps(params, indent=1))
     seconds = 0.0
-    if st in ("new", "resumable", "failed"):
-        resume = st == "resumable"
-        if resume:
-            step = checkpoint_step(point.run_dir)
-            for dump in ("dump.atoms.lammpstrj", "dump.contacts"):
-                truncate_dump(point.run_dir / dump, step)
-        (point.run_dir / "FAILED").unlink(missing_ok=True)
-        cmd = point_command(camp, point, resume, launcher, lmp)
-        t0 = time.perf_counter()
-        with open(point.run_dir / "stdout.txt", "a") as out:
-            out.write(f"\n### {time.strftime('%Y-%m-%d %H:%M:%S')} "
-                      f"{'resume' if resume else 'start'}: {shlex.join(cmd)}\n")
-            out.flush()
-            # stdout keeps what the deck prints before it opens its log file
-            # (the checks of the inputs) as well
-            rc = subprocess.run(cmd, stdout=out, stderr=subprocess.STDOUT,
-                                cwd=point.run_dir).returncode
-        seconds = time.perf_counter() - t0
-        if rc != 0 or not (point.run_dir / "summary.json").is_file():
-            tail = _error_tail(point.run_dir)
-            (point.run_dir / "FAILED").write_text(f"exit code {rc}\n{tail}\n")
-            raise CampaignError(f"{point.ident}: lmp exited with {rc}: {tail}")
-        timing = {"lmp_seconds": seconds, "resumed": resume}
-        (point.run_dir / "timing.json").write_text(json.dumps(timing))
+    try:
+        if st in ("new", "resumable", "failed"):
+            resume = st == "resumable"
+            if resume:
+                step = checkpoint_step(point.run_dir)
+                for dump in ("dump.atoms.lammpstrj", "dump.contacts"):
+                    truncate_dump(point.run_dir / dump, step)
+            (point.run_dir / "FAILED").unlink(missing_ok=True)
+            cmd = point_command(camp, point, resume, launcher, lmp, start)
+            how = "resume" if resume else "start"
+            if start is not None:
+                how += f" ({start['note']})"
+                if notify is not None and start["planned"] and not start["from"] and not resume:
+                    notify(f"{point.ident}: {start['note']}")
+            t0 = time.perf_counter()
+            with open(point.run_dir / "stdout.txt", "a") as out:
+                out.write(f"\n### {time.strftime('%Y-%m-%d %H:%M:%S')} "
+                          f"{how}: {shlex.join(cmd)}\n")
+                out.flush()
+                # stdout keeps what the deck prints before it opens its log file
+                # (the checks of the inputs) as well
+                rc = subprocess.run(cmd, stdout=out, stderr=subprocess.STDOUT,
+                                    cwd=point.run_dir).returncode
+            seconds = time.perf_counter() - t0
+            if rc != 0 or not (point.run_dir / "summary.json").is_file():
+                tail = _error_tail(point.run_dir)
+                (point.run_dir / "FAILED").write_text(f"exit code {rc}\n{tail}\n")
+                raise CampaignError(f"{point.ident}: lmp exited with {rc}: {tail}")
+            timing = {"lmp_seconds": seconds, "resumed": resume}
+            if start is not None:
+                timing.update({"from": start["from"], "start": start["note"]})
+            (point.run_dir / "timing.json").write_text(json.dumps(timing))
+    except BaseException:
+        if on_run_end is not None:
+            on_run_end(False)
+        raise
+    if on_run_end is not None:
+        on_run_end(True)
     if analyze and not (point.run_dir / "analysis.json").is_file():
         cmd = [sys.executable, "-m", "cohesive", "analyze", str(point.run_dir), "--quiet",
                "--no-figures"]
@@ -405,7 +590,14 @@ def table_row(point: Point) -> dict:
                     row[kk] = ana[kk]
     timing = point.run_dir / "timing.json"
     if timing.is_file():
-        row["lmp_seconds"] = json.loads(timing.read_text())["lmp_seconds"]
+        t = json.loads(timing.read_text())
+        row["lmp_seconds"] = t["lmp_seconds"]
+        # lmp_seconds is the last attempt's: a resumed run's misses the attempts before
+        row["resumed"] = t.get("resumed", False)
+    # the point it continued (-var from), "" for a random gas; how it started
+    start = recorded_start(point)
+    row["predecessor"] = (start or {}).get("from") or ""
+    row["start"] = start["note"] if start else "random gas"
     row["run_dir"] = str(point.run_dir.relative_to(point.run_dir.parents[2]))
     return row
 
@@ -424,7 +616,9 @@ def run_local(camp: Campaign, jobs: int, launcher: str = "auto", lmp: str | None
               progress: bool = True, only: str | None = None) -> list[dict]:
     """Run every pending point (at most `jobs` at a time); returns the table rows.
 
-    Points fail one by one (FAILED in their folder); the others go on."""
+    Points fail one by one (FAILED in their folder); the others go on.  With
+    continuation, a point that runs afresh waits until its predecessor's run
+    has ended (finished: it starts from it; failed: from a random gas)."""
     points = [p for p in camp.points if only is None or p.sweep == only]
     states = {p.ident: status(p) for p in points}
     todo = [p for p in points if states[p.ident] != "done"]
@@ -440,13 +634,25 @@ def run_local(camp: Campaign, jobs: int, launcher: str = "auto", lmp: str | None
     # steps per strain), so that the last minutes do not wait on one long point
     todo.sort(key=lambda p: ({"chute": 0, "walls": 1}.get(p.deck, 2),
                              float(p.variables.get("I", 1.0))))
+    waits = pending_predecessors(todo, states)
     running: dict[str, Point] = {}
     stop = threading.Event()
+    events: queue.Queue = queue.Queue()
 
-    def one(p: Point) -> dict:
+    def say(text: str) -> None:
+        if bar is not None:
+            bar.write(text)
+        else:
+            print(f"cohesive sweep: {text}", file=sys.stderr)
+
+    def one(p: Point) -> None:
         running[p.ident] = p
         try:
-            return run_point(camp, p, launcher, lmp)
+            row = run_point(camp, p, launcher, lmp,
+                            on_run_end=lambda ok: events.put(("ended", p.ident)), notify=say)
+            events.put(("done", p, row, None))
+        except Exception as err:   # noqa: BLE001 - reported with the point, the others go on
+            events.put(("done", p, None, err))
         finally:
             running.pop(p.ident, None)
 
@@ -459,18 +665,35 @@ def run_local(camp: Campaign, jobs: int, launcher: str = "auto", lmp: str | None
     watcher = threading.Thread(target=monitor, daemon=True) if bar is not None else None
     if watcher is not None:
         watcher.start()
-    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = {pool.submit(one, p): p for p in todo}
-        for fut in as_completed(futures):
-            try:
-                rows.append(fut.result())
-            except CampaignError as err:
-                failures.append(str(err))
-                if bar is not None:
-                    bar.write(f"FAILED {err}")
+    queued = list(todo)
+    ended: set[str] = set()     # points whose deck has ended (their successors may start)
+    active = finished_count = 0
+    while finished_count < len(todo):
+        for p in list(queued):
+            if active >= max(1, jobs):
+                break
+            if waits.get(p.ident) is None or waits[p.ident] in ended:
+                queued.remove(p)
+                active += 1
+                threading.Thread(target=one, args=(p,), daemon=True).start()
+        msg = events.get()
+        if msg[0] == "ended":
+            ended.add(msg[1])
+            continue
+        _, p, row, err = msg
+        ended.add(p.ident)
+        active -= 1
+        finished_count += 1
+        if err is None:
+            rows.append(row)
+        else:
+            text = str(err) if isinstance(err, CampaignError) else f"{p.ident}: {err!r}"
+            failures.append(text)
             if bar is not None:
-                bar.set_description(f"{camp.name}: {len(rows)} done, {len(failures)} failed")
-                bar.update(1)
+                bar.write(f"FAILED {text}")
+        if bar is not None:
+            bar.set_description(f"{camp.name}: {len(rows)} done, {len(failures)} failed")
+            bar.update(1)
     stop.set()
     if bar is not None:
         bar.close()
@@ -478,6 +701,32 @@ def run_local(camp: Campaign, jobs: int, launcher: str = "auto", lmp: str | None
     if failures:
         raise CampaignError(f"{len(failures)} point(s) failed:\n" + "\n".join(failures))
     return rows
+
+
+def pending_predecessors(todo: list[Point], states: dict[str, str]) -> dict[str, str]:
+    """ident -> the predecessor it must wait for, for the points of `todo` that
+    run afresh (new, failed) with continuation while their predecessor is to
+    run too (its deck not ended: new, failed, resumable).  A resumed point
+    keeps the start it had and waits for nothing."""
+    ids = {p.ident for p in todo}
+    return {p.ident: p.predecessor for p in todo
+            if p.continuation and states[p.ident] in ("new", "failed")
+            and p.predecessor in ids and states[p.predecessor] in ("new", "failed", "resumable")}
+
+
+def chain_levels(todo: list[Point], states: dict[str, str]) -> dict[str, int]:
+    """The wave in which each pending point can run: 0 if it waits for no
+    predecessor, else one more than its predecessor's."""
+    waits = pending_predecessors(todo, states)
+    level: dict[str, int] = {}
+    for p in todo:
+        path = [p.ident]
+        while path[-1] in waits and waits[path[-1]] not in level:
+            path.append(waits[path[-1]])
+        base = level.get(path[-1], 0 if path[-1] not in waits else level[waits[path[-1]]] + 1)
+        for k, ident in enumerate(reversed(path)):
+            level[ident] = base + k
+    return level
 
 
 def _where(run_dir: Path) -> str:
@@ -547,15 +796,30 @@ set -euo pipefail
 # points.txt: one point per line ("sweep/key"); task k runs line k.  A task
 # that dies is requeued or resubmitted and resumes from its last checkpoint.
 point=$(sed -n "${{SLURM_ARRAY_TASK_ID}}p" {points})
-[ -n "$point" ] || {{ echo "no point on line $SLURM_ARRAY_TASK_ID of {points}" >&2; exit 1; }}
+[ -n "$point" ] || {{ echo "no point on line $SLURM_ARRAY_TASK_ID of "{points} >&2; exit 1; }}
 exec {python} -m cohesive sweep {campaign} --results {results} --inputs {inputs} \\
     --point "$point" --launcher srun
 """
 
 
+SUBMIT = """#!/bin/bash
+# Campaign {name} with continuation: the {count} points not done when this
+# script was written, in {waves} waves; a point of wave k continues a point of
+# wave k-1 (-var from), so each wave is a job array of {sbatch} that starts
+# once the wave before has ended (afterany: a point whose predecessor failed
+# starts from a random gas and says so in its stdout.txt).  Written by
+# `cohesive sweep --slurm`; run it on the login node: bash {script}
+set -euo pipefail
+{lines}
+"""
+
+
 def write_slurm(camp: Campaign, python: str | None = None) -> Path:
-    """Write <results>/<campaign>/slurm/{points.txt, sweep.sbatch}; returns the script."""
-    pending = [p for p in camp.points if status(p) != "done"]
+    """Write <results>/<campaign>/slurm/{points.txt, sweep.sbatch}; returns the
+    script to submit: sweep.sbatch, or with continuation submit.sh, which
+    submits the waves of chain_levels (points.K.txt) one after the other."""
+    states = {p.ident: status(p) for p in camp.points}
+    pending = [p for p in camp.points if states[p.ident] != "done"]
     if not pending:
         raise CampaignError(f"campaign {camp.name}: every point is done; nothing to submit")
     nps = {p.np for p in pending}
@@ -573,16 +837,45 @@ def write_slurm(camp: Campaign, python: str | None = None) -> Path:
         if key in s:
             extra.append(f"#SBATCH --{key}={s[key]}")
     throttle = f"%{int(s['max_running'])}" if "max_running" in s else ""
+    levels = chain_levels(pending, states)
+    waves = [[p for p in pending if levels[p.ident] == k]
+             for k in range(max(levels.values()) + 1)]
+    for old in folder.glob("points.*.txt"):
+        old.unlink()
+    (folder / "submit.sh").unlink(missing_ok=True)
     script = folder / "sweep.sbatch"
+    if len(waves) > 1:
+        files = [folder / f"points.{k}.txt" for k in range(len(waves))]
+        for f, wave in zip(files, waves):
+            f.write_text("".join(p.ident + "\n" for p in wave))
+        # the wave's file is the script's argument (the first wave's by default)
+        points_arg = f'"${{1:-{files[0]}}}"'
+        count = len(waves[0])
+    else:
+        points_arg = shlex.quote(str(points))
+        count = len(pending)
     script.write_text(SBATCH.format(
-        name=camp.name, count=len(pending), total=len(camp.points), script=shlex.quote(str(script)),
+        name=camp.name, count=count, total=len(camp.points), script=shlex.quote(str(script)),
         throttle=throttle, ntasks=nps.pop(), time=s.get("time", "24:00:00"),
         logs=shlex.quote(str(folder / "logs")), extra="\n".join(extra),
-        points=shlex.quote(str(points)), python=shlex.quote(python or sys.executable),
+        points=points_arg, python=shlex.quote(python or sys.executable),
         campaign=shlex.quote(str(camp.path)), results=shlex.quote(str(camp.results)),
         inputs=shlex.quote(str(camp.inputs))))
     script.chmod(0o755)
-    return script
+    if len(waves) == 1:
+        return script
+    lines = []
+    for k, (f, wave) in enumerate(zip(files, waves)):
+        after = "" if k == 0 else ' --dependency=afterany:"${jid%%;*}"'
+        lines.append(f"jid=$(sbatch --parsable --array=1-{len(wave)}{throttle}{after} "
+                     f"{shlex.quote(str(script))} {shlex.quote(str(f))})")
+        lines.append(f'echo "wave {k}: job ${{jid%%;*}}, {len(wave)} point(s)"')
+    submit = folder / "submit.sh"
+    submit.write_text(SUBMIT.format(name=camp.name, count=len(pending), waves=len(waves),
+                                    sbatch=shlex.quote(str(script)),
+                                    script=shlex.quote(str(submit)), lines="\n".join(lines)))
+    submit.chmod(0o755)
+    return submit
 
 
 # ---------------------------------------------------------------- CLI
@@ -611,6 +904,16 @@ def register_cli(subparsers) -> None:
     p.set_defaults(func=_cmd_sweep)
 
 
+def _start_text(p: Point) -> str:
+    """--list: how a point started (recorded) or will start (its chain)."""
+    start = recorded_start(p)
+    if start is not None:
+        return f"  [{start['note']}]"
+    if not p.continuation:
+        return ""
+    return f"  [after {p.predecessor}]" if p.predecessor else "  [first of its chain]"
+
+
 def _cmd_sweep(args) -> int:
     try:
         camp = load_campaign(args.campaign, args.results, args.inputs)
@@ -623,12 +926,17 @@ def _cmd_sweep(args) -> int:
             raise CampaignError(f"--jobs {args.jobs}: need at least 1")
         if args.list:
             for p in camp.points:
-                print(f"{status(p):10s} {p.ident}")
+                print(f"{status(p):10s} {p.ident}{_start_text(p)}")
             return 0
         if args.slurm:
             script = write_slurm(camp)
-            print(f"wrote {script} ({sum(1 for _ in open(script.parent / 'points.txt'))} "
-                  f"tasks); submit with: sbatch {script}")
+            tasks = sum(1 for _ in open(script.parent / 'points.txt'))
+            if script.name == "submit.sh":
+                waves = len(list(script.parent.glob("points.*.txt")))
+                print(f"wrote {script} ({tasks} tasks in {waves} waves of continued points); "
+                      f"submit with: bash {script}")
+            else:
+                print(f"wrote {script} ({tasks} tasks); submit with: sbatch {script}")
             return 0
         if args.point:
             match = [p for p in camp.points if p.ident == args.point]
