@@ -16,7 +16,8 @@
   continued point started with ``-var from`` its predecessor's run directory
   (its log reads that final.restart), a failed predecessor's successors from
   a random gas (said in stdout.txt and --list), resumed points that keep
-  the start they had, the Slurm waves, the refusal on the chute deck.
+  the start they had, the Slurm waves, the refusal on the chute deck;
+- ``cohesive sweep-compare`` on fake tables.
 """
 
 from __future__ import annotations
@@ -585,3 +586,87 @@ def test_slurm_waves_of_continued_points(tmp_path):
                          capture_output=True, text=True,
                          env=dict(os.environ, SLURM_ARRAY_TASK_ID="2"))
     assert res.returncode == 0 and '--point shear/I0.3_eta0 --launcher srun' in res.stdout
+
+
+# ---------------------------------------------------------------- sweep-compare
+
+
+def _row(key, **kw):
+    row = {"sweep": "plane_shear", "key": key, "deck": "shear", "predecessor": "",
+           "stop_rule": "min_strain", "resumed": False}
+    row.update(kw)
+    return row
+
+
+#: A: fixed strain from random gases; B: target error with continuation
+FAKE_A = [
+    _row("I0.1_eta0", strain=10.0, time_to_steady=6.0, lmp_seconds=100.0, wall_transient=50.0,
+         wall_production=40.0, mu_star=0.400, mu_star_err=0.004, nu=0.800, nu_err=0.001),
+    _row("I0.1_eta10", strain=10.0, time_to_steady=8.0, lmp_seconds=200.0, mu_star=0.60,
+         mu_star_err=0.01, nu=0.750, nu_err=None, nu_err_reason="too short"),
+    _row("I0.1_eta70", strain=10.0, time_to_steady=5.0, lmp_seconds=300.0, resumed=True,
+         wall_transient=100.0, wall_production=150.0, mu_star=1.50, mu_star_err=0.07,
+         nu=0.600, nu_err=0.002),
+    _row("I0.1_eta99", strain=10.0, time_to_steady=5.0, lmp_seconds=10.0, mu_star=2.0,
+         mu_star_err=None, nu=0.5, nu_err=None),
+    _row("I0.1_only_a", strain=10.0, time_to_steady=5.0, lmp_seconds=10.0),
+]
+FAKE_B = [
+    _row("I0.1_eta0", strain=10.0, time_to_steady=4.0, lmp_seconds=60.0, mu_star=0.404,
+         mu_star_err=0.004, nu=0.801, nu_err=0.001),
+    _row("I0.1_eta10", strain=10.0, time_to_steady=4.0, lmp_seconds=150.0, mu_star=0.70,
+         mu_star_err=0.01, nu=0.751, nu_err=0.001, predecessor="plane_shear/I0.1_eta0"),
+    _row("I0.1_eta70", strain=20.0, time_to_steady=4.0, lmp_seconds=400.0, stop_rule="max_strain",
+         mu_star=1.55, mu_star_err=0.05, nu=0.601, nu_err=0.002,
+         predecessor="plane_shear/I0.1_eta10"),
+    _row("I0.1_eta99", strain=12.0, time_to_steady=None, lmp_seconds=10.0, mu_star=2.0,
+         mu_star_err=None, nu=0.5, nu_err=None),
+]
+
+
+def test_compare_campaigns_on_fake_tables(tmp_path):
+    res = sweep.compare_campaigns(FAKE_A, FAKE_B)
+    pts = {p["key"]: p for p in res["points"]}
+    assert list(pts) == ["I0.1_eta0", "I0.1_eta10", "I0.1_eta70", "I0.1_eta99"]
+    assert res["only_A"] == ["plane_shear/I0.1_only_a"] and res["only_B"] == []
+    # mu* 1 sigma apart (0.004 / 0.0057), nu too: agree
+    assert pts["I0.1_eta0"]["mu_star"]["diff_over_err"] == pytest.approx(0.004 / math.hypot(0.004, 0.004))
+    assert pts["I0.1_eta0"]["verdict"] == "agree"
+    # mu* 7 sigma apart: differs, whatever nu (whose error A lacks: n/a)
+    assert pts["I0.1_eta10"]["mu_star"]["verdict"] == "differ"
+    assert pts["I0.1_eta10"]["nu"]["verdict"] == "n/a" and pts["I0.1_eta10"]["verdict"] == "differ"
+    assert pts["I0.1_eta70"]["verdict"] == "agree"
+    assert pts["I0.1_eta99"]["verdict"] == "n/a"          # no error anywhere
+    assert res["verdicts"] == {"agree": 2, "differ": 1, "n/a": 1}
+    # a resumed run's wall time is the run control's (all attempts)
+    assert pts["I0.1_eta70"]["wall"] == {"A": 250.0, "B": 400.0, "A_run_control_only": True,
+                                         "B_run_control_only": False}
+    t = res["totals"]
+    assert (t["strain"]["A"], t["strain"]["B"], t["strain"]["points"]) == (40.0, 52.0, 4)
+    assert t["strain"]["saved"] == -12.0                    # B added production strain
+    # a missing transient (null) leaves that point out of the transient total
+    assert (t["time_to_steady"]["A"], t["time_to_steady"]["B"]) == (19.0, 12.0)
+    assert t["time_to_steady"]["points"] == 3
+    assert (t["wall"]["A"], t["wall"]["B"], t["wall"]["saved"]) == (560.0, 620.0, -60.0)
+    text = sweep.format_comparison(res)
+    assert "production strain  total A 40.0, B 52.0: B adds 12.0 = 30 % of A over 4 point(s)" in text
+    assert "transient strain   total A 19.0, B 12.0: B saves 7.0 = 37 % of A over 3 point(s)" in text
+    assert "2 agree, 1 differ, 1 n/a" in text and "only in A: plane_shear/I0.1_only_a" in text
+    assert "250* -> 400" in text and "0.7500±n/a" in text
+    # the CLI, from a results folder (table.json) and a table.csv with empty cells
+    a_dir = tmp_path / "reduced_fixed"
+    a_dir.mkdir()
+    (a_dir / "table.json").write_text(json.dumps(FAKE_A))
+    columns = sorted({c for r in FAKE_B for c in r})
+    with open(tmp_path / "b.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=columns)
+        w.writeheader()
+        w.writerows({c: ("" if r.get(c) is None else r.get(c, "")) for c in columns}
+                    for r in FAKE_B)
+    proc = _cohesive("sweep-compare", a_dir, tmp_path / "b.csv", "--json", tmp_path / "c.json",
+                     cwd=tmp_path)
+    assert "B adds 12.0" in proc.stdout and "2 agree, 1 differ, 1 n/a" in proc.stdout
+    saved = json.loads((tmp_path / "c.json").read_text())
+    assert saved["totals"] == json.loads(json.dumps(res["totals"]))
+    proc = _cohesive("sweep-compare", a_dir, tmp_path / "none", check=False, cwd=tmp_path)
+    assert proc.returncode == 2 and "no such table" in proc.stderr

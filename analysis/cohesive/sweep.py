@@ -45,6 +45,7 @@ import argparse
 import csv
 import itertools
 import json
+import math
 import os
 import queue
 import re
@@ -878,6 +879,177 @@ def write_slurm(camp: Campaign, python: str | None = None) -> Path:
     return submit
 
 
+# ---------------------------------------------------------------- comparison
+
+
+def load_table(path: str | Path, results: str | Path | None = None) -> list[dict]:
+    """The rows of a campaign's table: a table.json or table.csv, a folder
+    holding table.json (``results/reduced``), or a campaign file (its table
+    under ``results``).  Empty CSV cells and JSON nulls are None."""
+    path = Path(path)
+    if path.suffix == ".toml":
+        path = load_campaign(path, results).root / "table.json"
+    elif path.is_dir():
+        path = path / "table.json"
+    if not path.is_file():
+        raise CampaignError(f"{path}: no such table (run the campaign, or cohesive sweep "
+                            "--collect)")
+    if path.suffix == ".csv":
+        cells = {"": None, "True": True, "False": False}
+        with open(path, newline="") as fh:
+            return [{k: cells[v] if v in cells else _maybe_float(v) for k, v in r.items()}
+                    for r in csv.DictReader(fh)]
+    return json.loads(path.read_text())
+
+
+def _num(v) -> float | None:
+    """A finite number, or None (null, "", n/a, nan, text)."""
+    if isinstance(v, bool) or v is None:
+        return None
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def _wall(row: dict) -> tuple[float | None, bool]:
+    """(wall seconds of a point, whether it is the run control's time only):
+    lmp_seconds, the whole process, for a run made in one attempt; for a
+    resumed one (lmp_seconds is its last attempt's) the time the run control
+    counted over every attempt, transient + production, without the closing."""
+    lmp = _num(row.get("lmp_seconds"))
+    if lmp is not None and not row.get("resumed"):
+        return lmp, False
+    parts = [_num(row.get("wall_transient")), _num(row.get("wall_production"))]
+    if all(x is not None for x in parts):
+        return sum(parts), True
+    return lmp, lmp is not None
+
+
+COMPARED = ("mu_star", "nu")
+
+
+def compare_campaigns(a: list[dict], b: list[dict], sigmas: float = 2.0) -> dict:
+    """Point by point (sweep/key) comparison of two campaigns' tables, A the
+    reference (e.g. fixed strain from a random gas), B the other (target error
+    with continuation): the production strain, the transient strain (to the
+    steady state), the wall time, their totals over the points in both and
+    what B saves (negative: adds); and whether mu* and nu agree, |B - A| <=
+    sigmas * sqrt(err_A^2 + err_B^2), "n/a" where an error is missing."""
+    index_a = {(r["sweep"], r["key"]): r for r in a}
+    index_b = {(r["sweep"], r["key"]): r for r in b}
+    both = [k for k in index_a if k in index_b]
+    points = []
+    totals = {q: {"A": 0.0, "B": 0.0, "points": 0} for q in ("strain", "time_to_steady", "wall")}
+    counts = {"agree": 0, "differ": 0, "n/a": 0}
+    for k in both:
+        ra, rb = index_a[k], index_b[k]
+        pt = {"sweep": k[0], "key": k[1], "predecessor": rb.get("predecessor") or "",
+              "stop_rule": {"A": ra.get("stop_rule"), "B": rb.get("stop_rule")}}
+        for q in ("strain", "time_to_steady"):
+            pt[q] = {"A": _num(ra.get(q)), "B": _num(rb.get(q))}
+        (wa, fa), (wb, fb) = _wall(ra), _wall(rb)
+        pt["wall"] = {"A": wa, "B": wb, "A_run_control_only": fa, "B_run_control_only": fb}
+        for q in totals:
+            if pt[q]["A"] is not None and pt[q]["B"] is not None:
+                totals[q]["A"] += pt[q]["A"]
+                totals[q]["B"] += pt[q]["B"]
+                totals[q]["points"] += 1
+        verdicts = []
+        for q in COMPARED:
+            xa, xb = _num(ra.get(q)), _num(rb.get(q))
+            ea, eb = _num(ra.get(q + "_err")), _num(rb.get(q + "_err"))
+            sigma = math.hypot(ea, eb) if ea is not None and eb is not None else None
+            if xa is None or xb is None or sigma is None or sigma == 0:
+                z, verdict = None, "n/a"
+            else:
+                z = (xb - xa) / sigma
+                verdict = "agree" if abs(z) <= sigmas else "differ"
+            pt[q] = {"A": xa, "A_err": ea, "B": xb, "B_err": eb, "diff": None if
+                     xa is None or xb is None else xb - xa, "diff_over_err": z,
+                     "verdict": verdict}
+            verdicts.append(verdict)
+        known = [v for v in verdicts if v != "n/a"]
+        pt["verdict"] = ("n/a" if not known else "differ" if "differ" in known else "agree")
+        counts[pt["verdict"]] += 1
+        points.append(pt)
+    for q, t in totals.items():
+        t["saved"] = t["A"] - t["B"]
+        t["saved_fraction"] = t["saved"] / t["A"] if t["A"] > 0 else None
+    return {"sigmas": sigmas, "points": points, "totals": totals, "verdicts": counts,
+            "only_A": [f"{s}/{k}" for s, k in index_a if (s, k) not in index_b],
+            "only_B": [f"{s}/{k}" for s, k in index_b if (s, k) not in index_a]}
+
+
+def format_comparison(res: dict, names: tuple[str, str] = ("A", "B")) -> str:
+    """The comparison as a text table, then the totals and the verdicts."""
+    na, nb = names
+
+    def f(x, p=1):
+        return "-" if x is None else f"{x:.{p}f}"
+
+    def val(d, p=4):
+        if d["A"] is None and d["B"] is None:
+            return "-"
+        e = lambda x: "n/a" if x is None else f"{x:.{p}f}"
+        z = "n/a" if d["diff_over_err"] is None else f"{d['diff_over_err']:+.2f}"
+        return f"{f(d['A'], p)}±{e(d['A_err'])} {f(d['B'], p)}±{e(d['B_err'])} {z}"
+
+    head = ["point", "from", "stop A/B", "prod strain A->B", "transient A->B", "wall s A->B",
+            "mu* A, B, d/sigma", "nu A, B, d/sigma", "agree"]
+    body = []
+    marked = False
+    for pt in res["points"]:
+        w = pt["wall"]
+        star = lambda x, m: f(x, 0) + ("*" if m and x is not None else "")
+        marked |= bool(w["A_run_control_only"] or w["B_run_control_only"])
+        body.append([f"{pt['sweep']}/{pt['key']}", pt["predecessor"].split("/")[-1] or "gas",
+                     f"{pt['stop_rule']['A'] or '-'}/{pt['stop_rule']['B'] or '-'}",
+                     f"{f(pt['strain']['A'])} -> {f(pt['strain']['B'])}",
+                     f"{f(pt['time_to_steady']['A'])} -> {f(pt['time_to_steady']['B'])}",
+                     f"{star(w['A'], w['A_run_control_only'])} -> "
+                     f"{star(w['B'], w['B_run_control_only'])}",
+                     val(pt["mu_star"]), val(pt["nu"]), pt["verdict"]])
+    widths = [max(len(str(r[c])) for r in [head] + body) for c in range(len(head))]
+    lines = [f"A = {na}", f"B = {nb}", ""]
+    for r in [head] + body:
+        lines.append("  ".join(str(x).ljust(wd) for x, wd in zip(r, widths)).rstrip())
+    lines.append("")
+    labels = {"strain": "production strain", "time_to_steady": "transient strain",
+              "wall": "wall seconds"}
+    for q, t in res["totals"].items():
+        frac = "" if t["saved_fraction"] is None else \
+            f" = {abs(100 * t['saved_fraction']):.0f} % of A"
+        verb = "saves" if t["saved"] >= 0 else "adds"
+        lines.append(f"{labels[q]:18s} total A {t['A']:.1f}, B {t['B']:.1f}: B {verb} "
+                     f"{abs(t['saved']):.1f}{frac} over {t['points']} point(s)")
+    v = res["verdicts"]
+    lines.append(f"mu* and nu within {res['sigmas']:g} combined sigma: {v['agree']} agree, "
+                 f"{v['differ']} differ, {v['n/a']} n/a (no error)")
+    if marked:
+        lines.append("* resumed run: the run control's wall time (transient + production, "
+                     "all attempts, without the closing)")
+    for side in ("only_A", "only_B"):
+        if res[side]:
+            lines.append(f"only in {side[-1]}: " + ", ".join(res[side]))
+    return "\n".join(lines)
+
+
+def _cmd_compare(args) -> int:
+    try:
+        a = load_table(args.a, args.results)
+        b = load_table(args.b, args.results)
+    except CampaignError as err:
+        print(f"cohesive sweep-compare: error: {err}", file=sys.stderr)
+        return 2
+    res = compare_campaigns(a, b, args.sigmas)
+    if args.json:
+        Path(args.json).write_text(json.dumps(res, indent=1))
+    print(format_comparison(res, (str(args.a), str(args.b))))
+    return 0
+
+
 # ---------------------------------------------------------------- CLI
 
 
@@ -902,6 +1074,19 @@ def register_cli(subparsers) -> None:
                    help="MPI launcher of lmp (auto: mpirun when np > 1)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
+
+    p = subparsers.add_parser(
+        "sweep-compare", help="two campaigns point by point: strains, wall time, agreement")
+    p.add_argument("a", help="reference campaign (e.g. fixed strain, random gas): a campaign "
+                   "file, its results folder, or its table.json / table.csv")
+    p.add_argument("b", help="the campaign compared (e.g. target error with continuation)")
+    p.add_argument("--results", default=None,
+                   help="results folder of campaign files given as A or B (default: the "
+                   "file's 'results', else ./results)")
+    p.add_argument("--sigmas", type=float, default=2.0,
+                   help="agreement: |B - A| <= SIGMAS * combined error (default 2)")
+    p.add_argument("--json", default=None, metavar="FILE", help="also write the comparison as JSON")
+    p.set_defaults(func=_cmd_compare)
 
 
 def _start_text(p: Point) -> str:
