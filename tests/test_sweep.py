@@ -304,6 +304,27 @@ def test_campaign_files_of_the_repository(tmp_path):
     assert len(grid) == 36
     assert {p.variables["I"] for p in grid} == {"0.01", "0.025", "0.05", "0.1", "0.2", "0.3"}
     assert {p.variables["h0"] for p in grid} == {"1e-05"}
+    # production to a target error of mu*, continued from the neighbours (but the chute)
+    for p in reduced.points:
+        assert p.continuation == (p.deck != "chute"), p.ident
+        if p.deck != "chute":
+            v = p.variables
+            assert (v["target_err"], v["min_strain"], v["max_strain"]) == ("0.02", "10", "20")
+            assert "strain" not in v and "from" not in v
+    roots = [p.ident for p in reduced.points if p.continuation and p.predecessor is None]
+    assert roots == ["plane_shear/I0.01_eta0", "small_eta/eta0.5", "frictionless/eta0",
+                     "walls/point"]
+    # reduced_fixed: the same points, a fixed strain of 10 from random gases
+    fixed = sweep.load_campaign(INPUTS / "campaigns" / "reduced_fixed.toml", results=tmp_path)
+    assert fixed.name == "reduced_fixed"
+    assert [p.ident for p in fixed.points] == [p.ident for p in reduced.points]
+    for p, q in zip(fixed.points, reduced.points):
+        assert not p.continuation and p.predecessor is None
+        if p.deck != "chute":
+            assert (p.variables["target_err"], p.variables["min_strain"]) == ("0", "10")
+        drop = ("target_err", "max_strain")
+        assert {k: v for k, v in p.variables.items() if k not in drop} == \
+            {k: v for k, v in q.variables.items() if k not in drop}
     full = sweep.load_campaign(INPUTS / "campaigns" / "full.toml", results=tmp_path)
     grid = [p for p in full.points if p.sweep == "plane_shear"]
     etas = sorted({float(p.variables["eta"]) for p in grid})
@@ -312,6 +333,7 @@ def test_campaign_files_of_the_repository(tmp_path):
     script = sweep.write_slurm(full)
     assert subprocess.run(["bash", "-n", str(script)]).returncode == 0
     assert f"#SBATCH --array=1-{len(full.points)}%100\n" in script.read_text()
+
 
 
 # ---------------------------------------------------------------- continuation
