@@ -38,6 +38,8 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parent.parent
 STATES = (0, 30, 70)
 QUANTITIES = ("mu_star", "nu")
@@ -122,6 +124,57 @@ def analyse(runs: dict[float, list[dict]]) -> dict:
             "all_pass": all(r["pass"] for r in table)}
 
 
+# ---------------------------------------------------------------- offline
+# the estimators on the production bins each replica wrote (series.txt), to
+# choose fix flow/control's default from the replicas (--offline)
+
+def _linearised(rdir: Path, quantity: str) -> np.ndarray:
+    """The series of mu* = <S>/<P> (linearised) or of nu, from series.txt."""
+    path = rdir / "series.txt"
+    names = path.read_text().splitlines()[1].lstrip("# ").split()
+    data = np.loadtxt(path)
+    col = {n: data[:, k] for k, n in enumerate(names)}
+    if quantity == "mu_star":
+        A, B = col["Scell"].mean(), col["Pcell"].mean()
+        return col["Scell"] / B - A / B ** 2 * col["Pcell"]
+    return col[quantity]
+
+
+def sokal(u: np.ndarray, c: float) -> float:
+    d = u - u.mean()
+    n = len(d)
+    acf = np.correlate(d, d, "full")[n - 1:] / n
+    tau = 1 + 2 * np.cumsum(acf[1:n // 2] / acf[0])
+    ok = np.nonzero(np.arange(1, n // 2) >= c * tau)[0]
+    return float(np.sqrt(acf[0] * tau[ok[0]] / n)) if len(ok) else float("nan")
+
+
+def fixed_blocks(u: np.ndarray, nb: int) -> float:
+    m = np.array([b.mean() for b in np.array_split(u, nb)])
+    return float(m.std(ddof=1) / np.sqrt(nb))
+
+
+OFFLINE = {"sokal c=5": lambda u: sokal(u, 5), "sokal c=10": lambda u: sokal(u, 10),
+           "sokal c=20": lambda u: sokal(u, 20), "5 blocks": lambda u: fixed_blocks(u, 5),
+           "10 blocks": lambda u: fixed_blocks(u, 10), "20 blocks": lambda u: fixed_blocks(u, 20)}
+
+
+def offline(out: Path, etas: list[float]) -> list[dict]:
+    rows = []
+    for eta in etas:
+        dirs = sorted((out / f"eta{eta:g}").glob("seed*/series.txt"))
+        for q in QUANTITIES:
+            xs, errs = [], {k: [] for k in OFFLINE}
+            for path in dirs:
+                xs.append(json.loads((path.parent / "summary.json").read_text())[q])
+                u = _linearised(path.parent, q)
+                for k, f in OFFLINE.items():
+                    errs[k].append(f(u))
+            rows.append({"eta": eta, "quantity": q, "replicas": len(xs),
+                         **{k: rms_ratio(xs, v) for k, v in errs.items()}})
+    return rows
+
+
 def markdown(res: dict) -> str:
     heads = {"err": "default", "err_autocorr": "autocorr.", "err_blocking": "blocking",
              "block_err": "blocks of 1"}
@@ -145,11 +198,20 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="runs at a time")
     ap.add_argument("--out", default=str(ROOT / "results" / "replicas"))
     ap.add_argument("--lmp", default=lmp_binary())
+    ap.add_argument("--offline", action="store_true",
+                    help="no runs: the rms of other estimators on the replicas' series.txt")
     ap.add_argument("--deckdir", default=str(ROOT / "inputs"),
                     help="the decks (default inputs/; pass a copy to edit inputs/ while this runs)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     etas = [float(x) for x in args.etas.split(",")]
+    if args.offline:
+        rows = offline(out, etas)
+        print("| η | quantity | replicas | " + " | ".join(OFFLINE) + " |")
+        for r in rows:
+            print(f"| {r['eta']:g} | {r['quantity']} | {r['replicas']} | "
+                  + " | ".join(f"{r[k]:.2f}" for k in OFFLINE) + " |")
+        return 0
     tasks = [(eta, seed) for seed in range(1, args.seeds + 1) for eta in etas]
     try:
         from tqdm import tqdm
