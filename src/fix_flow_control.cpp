@@ -118,10 +118,12 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
     wall_production(0.0), progress_transient_done(0.0), wall_mark(0.0), eta_seconds(NaN),
     halted(false)
 {
+  steady_trend = 0;
+  steady_blocks = 4;
   const std::string usage =
       "fix flow/control: usage: fix ID group flow/control sample N block N progress v_name "
-      "value NAME v_a [v_b q] ... [steady NAME abs|rel TOL] ... [production MIN MAX] "
-      "[transient MAX] [target NAME ERR] [checkpoint X] [label WORD] [window C] "
+      "value NAME v_a [v_b q] ... [steady NAME abs|rel TOL] ... [steady_test halves|trend N] "
+      "[production MIN MAX] [transient MAX] [target NAME ERR] [checkpoint X] [label WORD] [window C] "
       "[errors autocorr|blocking|max] [series FILE] [stage VAR] [event VAR] [summary FILE] "
       "[record NAME|KEY:VAR|KEY=TEXT ...]";
   if (narg < 9) error->all(FLERR, usage);
@@ -142,7 +144,8 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
   };
   const char *keywords[] = {"sample", "block",      "progress", "value",  "steady",
                             "production", "transient", "target", "checkpoint", "label",
-                            "window", "stage",      "event",    "summary", "record", "errors", "series"};
+                            "window", "stage",      "event",    "summary", "record", "errors", "series",
+                            "steady_test"};
   auto is_keyword = [&](const char *s) {
     for (const char *kw : keywords)
       if (strcmp(s, kw) == 0) return true;
@@ -271,6 +274,19 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
       need(iarg, 1, "summary");
       summary_file = arg[iarg + 1];
       iarg += 2;
+    } else if (kw == "steady_test") {
+      need(iarg, 2, "steady_test");
+      const std::string how = arg[iarg + 1];
+      if (how != "halves" && how != "trend")
+        error->all(FLERR, "fix flow/control: steady_test {}: accepted halves, trend", how);
+      steady_trend = how == "trend";
+      steady_blocks = utils::inumeric(FLERR, arg[iarg + 2], false, lmp);
+      if (!steady_trend && (steady_blocks < 4 || steady_blocks % 2))
+        error->all(FLERR, "fix flow/control: steady_test halves {}: an even number of blocks >= 4",
+                   steady_blocks);
+      if (steady_trend && steady_blocks < 4)
+        error->all(FLERR, "fix flow/control: steady_test trend {}: 4 blocks or more", steady_blocks);
+      iarg += 3;
     } else if (kw == "record") {
       ++iarg;
       while (iarg < narg && !is_keyword(arg[iarg])) records.emplace_back(arg[iarg++]);
@@ -490,17 +506,85 @@ FixFlowControl::Estimate FixFlowControl::estimate(int k) const
 bool FixFlowControl::steady_now() const
 {
   const size_t nb = history.size();
-  if (nb < 4) return false;
+  if (nb < static_cast<size_t>(steady_blocks)) return false;
   for (const auto &s : steadies) {
-    const double m1 = history[nb - 1][s.value], m2 = history[nb - 2][s.value];
-    const double m3 = history[nb - 3][s.value], m4 = history[nb - 4][s.value];
-    if (!std::isfinite(m1 + m2 + m3 + m4)) return false;
-    const double change = std::fabs(m1 + m2 - m3 - m4) / 2.0;
-    // the block scatter of the quieter window, so that a decaying transient
-    // inside the older window does not pass for noise
-    const double scatter = std::min(std::fabs(m1 - m2), std::fabs(m3 - m4)) / std::sqrt(2.0);
-    const double tol = s.relative ? s.tol * std::fabs(m1 + m2) / 2.0 : s.tol;
-    if (change > tol + 2.0 * scatter) return false;
+    if (!steady_trend && steady_blocks == 4) {
+      // the four-block test of the first version, operation for operation
+      const double m1 = history[nb - 1][s.value], m2 = history[nb - 2][s.value];
+      const double m3 = history[nb - 3][s.value], m4 = history[nb - 4][s.value];
+      if (!std::isfinite(m1 + m2 + m3 + m4)) return false;
+      const double change = std::fabs(m1 + m2 - m3 - m4) / 2.0;
+      // the block scatter of the quieter window, so that a decaying transient
+      // inside the older window does not pass for noise
+      const double scatter = std::min(std::fabs(m1 - m2), std::fabs(m3 - m4)) / std::sqrt(2.0);
+      const double tol = s.relative ? s.tol * std::fabs(m1 + m2) / 2.0 : s.tol;
+      if (change > tol + 2.0 * scatter) return false;
+      continue;
+    }
+    double change, noise, mean;
+    if (!window_change(s.value, change, noise, mean)) return false;
+    const double tol = s.relative ? s.tol * std::fabs(mean) : s.tol;
+    if (std::fabs(change) > tol + noise) return false;
+  }
+  return true;
+}
+
+/* ----------------------------------------------------------------------
+   the change of value k across the last steady_blocks blocks (new minus
+   old), twice its standard error from the block scatter, and the mean the
+   relative tolerances refer to:
+   halves: the means of the newer and the older half; the error of their
+   difference from the sample deviation of the quieter half (so that a
+   decaying transient inside the older half does not pass for noise); the
+   mean of the newer half;
+   trend: the least-squares slope b over the window times its length N; the
+   error from the scatter about the line, 2 N sqrt(s^2/Sxx) with s^2 the
+   residual variance (N - 2 degrees of freedom); the mean of the window.
+   false: a block value is not finite.
+------------------------------------------------------------------------- */
+
+bool FixFlowControl::window_change(int k, double &change, double &noise, double &mean) const
+{
+  const int N = steady_blocks;
+  const size_t nb = history.size();
+  if (nb < static_cast<size_t>(N)) return false;
+  std::vector<double> y(N);    // oldest first
+  for (int i = 0; i < N; ++i) {
+    y[i] = history[nb - N + i][k];
+    if (!std::isfinite(y[i])) return false;
+  }
+  if (!steady_trend) {
+    const int h = N / 2;
+    double so = 0.0, sn = 0.0;
+    for (int i = 0; i < h; ++i) {
+      so += y[i];
+      sn += y[h + i];
+    }
+    const double mo = so / h, mn = sn / h;
+    double vo = 0.0, vn = 0.0;
+    for (int i = 0; i < h; ++i) {
+      vo += (y[i] - mo) * (y[i] - mo);
+      vn += (y[h + i] - mn) * (y[h + i] - mn);
+    }
+    const double squiet = std::sqrt(std::min(vo, vn) / (h - 1));
+    change = mn - mo;
+    noise = 2.0 * std::sqrt(2.0) * squiet / std::sqrt(static_cast<double>(h));
+    mean = mn;
+  } else {
+    double sy = 0.0;
+    for (double v : y) sy += v;
+    const double ybar = sy / N, xbar = 0.5 * (N - 1);
+    const double sxx = N * (static_cast<double>(N) * N - 1.0) / 12.0;
+    double sxy = 0.0, syy = 0.0;
+    for (int i = 0; i < N; ++i) {
+      sxy += (i - xbar) * (y[i] - ybar);
+      syy += (y[i] - ybar) * (y[i] - ybar);
+    }
+    const double b = sxy / sxx;
+    const double s2 = std::max(0.0, syy - b * b * sxx) / (N - 2);
+    change = b * N;
+    noise = 2.0 * N * std::sqrt(s2 / sxx);
+    mean = ybar;
   }
   return true;
 }
@@ -604,7 +688,7 @@ void FixFlowControl::update_eta()
   if (stage == TRANSIENT) {
     // at least the blocks the steady-state test still needs, then the minimum production
     const double per_block = (p - stage_start) / std::max<size_t>(1, history.size());
-    left = std::max(0.0, 4.0 - static_cast<double>(history.size())) * per_block + min_production;
+    left = std::max(0.0, steady_blocks - static_cast<double>(history.size())) * per_block + min_production;
   } else if (stage == PRODUCTION) {
     const double done = p - stage_start;
     double needed = min_production;

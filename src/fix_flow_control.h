@@ -69,6 +69,7 @@ class FixFlowControl : public Fix {
   std::vector<int> ivar;
   std::vector<Value> values;
   std::vector<Steady> steadies;
+  int steady_trend, steady_blocks;    // the steady test: halves (0) or trend (1) over steady_blocks
   int sample_every, block_steps;
   std::string progress_name, progress_label;
   int iprogress;
@@ -114,6 +115,7 @@ class FixFlowControl : public Fix {
   void sample();
   void end_block();
   bool steady_now() const;
+  bool window_change(int, double &, double &, double &) const;
   bool production_done(std::string &) const;
   Estimate estimate(int) const;
   double block_value(const Value &, const std::vector<double> &, int) const;

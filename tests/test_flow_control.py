@@ -8,7 +8,8 @@ over a production of duration T then has the standard error
 sqrt(2 D kT / (N m T)) (for T >> D) and the integrated autocorrelation time
 2 D: the fix's estimate must find both.  The same deck checks the stop
 rules, the "n/a" of a one-block production, the JSON of recorded numbers
-and the errors of bad arguments."""
+and the errors of bad arguments.  Synthetic series (functions of the step)
+check the steady tests."""
 
 from __future__ import annotations
 
@@ -149,3 +150,104 @@ def test_bad_arguments_are_named(tmp_path, change, message):
         return
     assert run.returncode != 0
     assert "ERROR" in run.stdout and message in run.stdout, run.stdout[-2000:]
+
+
+# ------------------------------------------------------------ synthetic series
+# fix flow/control on synthetic series (docs/fix_flow_control.md): the
+# steady tests (halves, trend) and the errors of their keyword.
+#
+# The decks hold one atom that does not move: the sampled variables are
+# functions of the step, so that every block value, decision and summary
+# entry is known exactly (computed here with the formulas of the docs).
+
+SAMPLE, BLOCK = 10, 50
+
+PREAMBLE = """
+units           lj
+atom_style      atomic
+region          box block 0 1 0 1 0 1
+create_box      1 box
+create_atoms    1 single 0.5 0.5 0.5
+mass            1 1.0
+variable        p equal step
+"""
+
+# the stage loop of the decks (lib/stages.in): one run per event
+STAGES = """
+label stage
+  run           1000000 post no
+  print         "EVENT ${event} ${stage}"
+  EXTRA
+  if "${event} != done" then "jump SELF stage"
+"""
+
+
+def deck(fix: str, variables: str = "", extra: str = "", after: str = "") -> str:
+    return PREAMBLE + variables + fix + STAGES.replace("EXTRA", extra) + after
+
+
+def block_means(f, first: int, count: int) -> list[float]:
+    """Means of f over the samples of blocks first .. first + count - 1 (1-based)."""
+    per = BLOCK // SAMPLE
+    return [sum(f(BLOCK * (k - 1) + SAMPLE * i) for i in range(1, per + 1)) / per
+            for k in range(first, first + count)]
+
+
+def halves4_steady_block(m: list[float], tol: float) -> int:
+    for k in range(4, len(m) + 1):
+        m1, m2, m3, m4 = m[k - 1], m[k - 2], m[k - 3], m[k - 4]
+        change = abs(m1 + m2 - m3 - m4) / 2
+        scatter = min(abs(m1 - m2), abs(m3 - m4)) / math.sqrt(2)
+        if change <= tol * abs(m1 + m2) / 2 + 2 * scatter:
+            return k
+    raise AssertionError("no steady block")
+
+
+def trend_steady_block(m: list[float], tol: float, n: int) -> int:
+    for k in range(n, len(m) + 1):
+        y = m[k - n:k]
+        ybar, xbar, sxx = sum(y) / n, (n - 1) / 2, n * (n * n - 1) / 12
+        b = sum((i - xbar) * (y[i] - ybar) for i in range(n)) / sxx
+        s2 = max(0.0, sum((v - ybar) ** 2 for v in y) - b * b * sxx) / (n - 2)
+        if abs(b) * n <= tol * abs(ybar) + 2 * n * math.sqrt(s2 / sxx):
+            return k
+    raise AssertionError("no steady block")
+
+
+# ------------------------------------------------------------ steady tests
+
+
+def test_steady_tests_halves_and_trend(lammps):
+    """A slow decay with an oscillation: the default four-block test (halves
+    4) and the trend test over 6 blocks find the steady state at the blocks
+    their documented formulas give, the trend test later."""
+    formula = "10+5*exp(-step/500)+0.5*sin(0.031*step)"
+
+    def f(s):
+        return 10 + 5 * math.exp(-s / 500) + 0.5 * math.sin(0.031 * s)
+
+    m = block_means(f, 1, 100)
+    expected = {"": halves4_steady_block(m, 0.02), "steady_test trend 6": trend_steady_block(m, 0.02, 6),
+                "steady_test halves 4": halves4_steady_block(m, 0.02)}
+    assert expected[""] < expected["steady_test trend 6"]
+    for test, k in expected.items():
+        fix = (f"fix control all flow/control sample 10 block 50 progress v_p label step value y v_y "
+               f"steady y rel 0.02 {test} transient 5000 production 100 100 summary out.json\n")
+        run = lammps(deck(fix, f"variable y equal {formula}\n"))
+        s = json.loads((run.workdir / "out.json").read_text())
+        assert s["steady_detected"] == 1 and s["time_to_steady"] == k * BLOCK, (test, k)
+
+
+# ------------------------------------------------------------ errors
+
+
+@pytest.mark.parametrize("fix, message", [
+    ("steady_test halves 5", "an even number of blocks >= 4"),
+    ("steady_test trend 3", "4 blocks or more"),
+    ("steady_test median 6", "accepted halves, trend"),
+])
+def test_bad_keywords(lammps, fix, message):
+    run = lammps(PREAMBLE + "variable x equal step\n"
+                 "fix control all flow/control sample 10 block 50 progress v_p value x v_x " + fix + "\n",
+                 check=False)
+    assert run.returncode == 1 and message in run.error_text(), run.stdout[-1500:]
