@@ -14,9 +14,13 @@
    series (Sokal's automatic window), so that correlated samples count for
    what they are worth.  The production ends at the first block end where
    its length is >= the minimum and the target value's relative error is
-   <= the target, or at the maximum length.  At each of these events, and
-   at checkpoints, the fix ends the run as fix halt does and tells the
-   deck which event it was through a string variable.
+   <= the target, or at the maximum length.  Abort conditions on block
+   values (a chute flow that stops or accelerates) end the transient or the
+   production early, and an optional scan stage after the production (the
+   deck varies a parameter, e.g. the slope) runs until one of them holds.
+   At each of these events, and at checkpoints, the fix ends the run as
+   fix halt does and tells the deck which event it was through a string
+   variable.
 ------------------------------------------------------------------------- */
 
 #include "fix_flow_control.h"
@@ -46,7 +50,7 @@ using namespace FixConst;
 
 namespace {
 
-constexpr int RESTART_VERSION = 2;
+constexpr int RESTART_VERSION = 3;    // 2: without the abort and scan state
 constexpr int MIN_BLOCKS_FOR_ERROR = 2;
 const double NaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -118,14 +122,24 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
     wall_production(0.0), progress_transient_done(0.0), wall_mark(0.0), eta_seconds(NaN),
     halted(false)
 {
+  after_abort = max_scan = 0.0;
   steady_trend = 0;
   steady_blocks = 4;
+  outcome_var = "outcome";
+  stop_code = scan_stop_code = RULE_NONE;
+  abort_fired = abort_stage = -1;
+  abort_value = abort_threshold = NaN;
+  outcome_code = OUTCOME_NONE;
+  production_length = scan_length = NaN;
+  scan_blocks = 0;
+  wall_scan = 0.0;
   const std::string usage =
       "fix flow/control: usage: fix ID group flow/control sample N block N progress v_name "
       "value NAME v_a [v_b q] ... [steady NAME abs|rel TOL] ... [steady_test halves|trend N] "
-      "[production MIN MAX] [transient MAX] [target NAME ERR] [checkpoint X] [label WORD] [window C] "
-      "[errors autocorr|blocking|max] [series FILE] [stage VAR] [event VAR] [summary FILE] "
-      "[record NAME|KEY:VAR|KEY=TEXT ...]";
+      "[production MIN MAX] [transient MAX] [target NAME ERR] [abort LABEL NAME <|> X [max]] "
+      "[abort LABEL NAME rising|falling TOL] [after_abort X] [scan MAX] [checkpoint X] "
+      "[label WORD] [window C] [errors autocorr|blocking|max] [series FILE] [stage VAR] "
+      "[event VAR] [outcome VAR] [summary FILE] [record NAME|KEY:VAR|KEY=TEXT ...]";
   if (narg < 9) error->all(FLERR, usage);
 
   auto need = [&](int iarg, int n, const char *kw) {
@@ -142,10 +156,11 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
                name);
     return -1;
   };
-  const char *keywords[] = {"sample", "block",      "progress", "value",  "steady",
-                            "production", "transient", "target", "checkpoint", "label",
-                            "window", "stage",      "event",    "summary", "record", "errors", "series",
-                            "steady_test"};
+  const char *keywords[] = {"sample",  "block",      "progress",   "value",   "steady",
+                            "production", "transient", "target",   "checkpoint", "label",
+                            "window",  "stage",      "event",      "summary", "record",
+                            "errors",  "series",     "abort",      "after_abort", "scan",
+                            "outcome", "steady_test"};
   auto is_keyword = [&](const char *s) {
     for (const char *kw : keywords)
       if (strcmp(s, kw) == 0) return true;
@@ -158,6 +173,13 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
     double tol;
   };
   std::vector<PendingSteady> pending;
+  struct PendingAbort {
+    std::string label, name;
+    int op;
+    double x;
+    int relmax;
+  };
+  std::vector<PendingAbort> pending_aborts;
   std::string target_name;
 
   int iarg = 3;
@@ -274,6 +296,36 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
       need(iarg, 1, "summary");
       summary_file = arg[iarg + 1];
       iarg += 2;
+    } else if (kw == "abort") {
+      need(iarg, 4, "abort");
+      PendingAbort a;
+      a.label = arg[iarg + 1];
+      a.name = arg[iarg + 2];
+      const std::string op = arg[iarg + 3];
+      if (a.label == "steady" || a.label == "unsteady" || a.label == "none")
+        error->all(FLERR, "fix flow/control: abort {}: the label must not be steady, unsteady or none "
+                   "(outcomes of their own)", a.label);
+      if (op == "<") a.op = ABORT_LT;
+      else if (op == ">") a.op = ABORT_GT;
+      else if (op == "rising") a.op = ABORT_RISING;
+      else if (op == "falling") a.op = ABORT_FALLING;
+      else
+        error->all(FLERR, "fix flow/control: abort {} {} {}: accepted <, >, rising, falling",
+                   a.label, a.name, op);
+      a.x = utils::numeric(FLERR, arg[iarg + 4], false, lmp);
+      if ((a.op == ABORT_RISING || a.op == ABORT_FALLING) && a.x < 0.0)
+        error->all(FLERR, "fix flow/control: abort {} {} {} {}: the tolerance must be >= 0", a.label,
+                   a.name, op, a.x);
+      a.relmax = 0;
+      iarg += 5;
+      if (iarg < narg && strcmp(arg[iarg], "max") == 0) {
+        if (a.op != ABORT_LT && a.op != ABORT_GT)
+          error->all(FLERR, "fix flow/control: abort {} {} {}: max applies to < and > only", a.label,
+                     a.name, op);
+        a.relmax = 1;
+        ++iarg;
+      }
+      pending_aborts.push_back(a);
     } else if (kw == "steady_test") {
       need(iarg, 2, "steady_test");
       const std::string how = arg[iarg + 1];
@@ -287,6 +339,21 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
       if (steady_trend && steady_blocks < 4)
         error->all(FLERR, "fix flow/control: steady_test trend {}: 4 blocks or more", steady_blocks);
       iarg += 3;
+    } else if (kw == "after_abort") {
+      need(iarg, 1, "after_abort");
+      after_abort = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (after_abort < 0.0)
+        error->all(FLERR, "fix flow/control: after_abort = {}: must be >= 0 (0: none)", after_abort);
+      iarg += 2;
+    } else if (kw == "scan") {
+      need(iarg, 1, "scan");
+      max_scan = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (max_scan < 0.0) error->all(FLERR, "fix flow/control: scan = {}: must be >= 0 (0: none)", max_scan);
+      iarg += 2;
+    } else if (kw == "outcome") {
+      need(iarg, 1, "outcome");
+      outcome_var = arg[iarg + 1];
+      iarg += 2;
     } else if (kw == "record") {
       ++iarg;
       while (iarg < narg && !is_keyword(arg[iarg])) records.emplace_back(arg[iarg++]);
@@ -300,12 +367,18 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
     error->all(FLERR, "fix flow/control: block = {} steps must be a multiple of sample = {}",
                block_steps, sample_every);
   for (const auto &s : pending) steadies.push_back({value_index(s.name), s.relative, s.tol});
+  for (const auto &a : pending_aborts) aborts.push_back({a.label, value_index(a.name), a.op, a.x, a.relmax});
+  bool level_abort = false;    // < or >: the conditions checked in the scan
+  for (const auto &a : aborts) level_abort = level_abort || a.op == ABORT_LT || a.op == ABORT_GT;
+  if (max_scan > 0.0 && !level_abort)
+    error->all(FLERR, "fix flow/control: scan {} needs an abort condition (< or >) to end it before "
+               "its maximum", max_scan);
   if (!target_name.empty() && target_err > 0.0) target_value = value_index(target_name);
 
   nevery = 1;
   global_freq = 1;
   vector_flag = 1;
-  size_vector = NOUT;
+  size_vector = NOUT + static_cast<int>(values.size());
   extvector = 0;
   restart_global = 1;
 
@@ -314,10 +387,16 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
   block_sum.assign(series.size(), 0.0);
   total_sum.assign(series.size(), 0.0);
   bin_acc.assign(series.size(), 0.0);
+  value_max.assign(values.size(), NaN);
   for (const auto &r : records) record_values.push_back(record_key(r) + "=" + record_text(r));
 
   set_string(stage_var, "transient");
   set_string(event_var, "none");
+  set_string(outcome_var, "none");
+
+  // a record under a key of the fix's own would make a JSON object with a
+  // key twice: refused now rather than at the end of the run
+  summary_items({});
 }
 
 /* ---------------------------------------------------------------------- */
@@ -390,6 +469,10 @@ void FixFlowControl::set_string(const std::string &name, const std::string &text
 void FixFlowControl::end_of_step()
 {
   if (update->ntimestep != next_sample) return;
+  if (stage == DONE) {    // the statistics are complete: runs after the end add nothing
+    next_sample += sample_every;
+    return;
+  }
   sample();
   next_sample += sample_every;
   modify->addstep_compute(next_sample);
@@ -589,77 +672,267 @@ bool FixFlowControl::window_change(int k, double &change, double &noise, double 
   return true;
 }
 
-bool FixFlowControl::production_done(std::string &rule) const
+bool FixFlowControl::production_done(int &rule) const
 {
   const double done = progress() - stage_start;
+  // the production after an abort in the transient: a fixed length
+  if (abort_fired >= 0) {
+    if (done >= after_abort - 1e-9 * std::max(1.0, after_abort)) {
+      rule = RULE_ABORT;
+      return true;
+    }
+    return false;
+  }
   const double eps = 1e-9 * std::max(1.0, max_production);
   if (done >= max_production - eps) {
-    rule = "max_" + progress_label;
+    rule = RULE_MAX;
     return true;
   }
   if (done < min_production - eps) return false;
   if (target_value < 0) {
-    rule = "min_" + progress_label;
+    rule = RULE_MIN;
     return true;
   }
   const Estimate e = estimate(target_value);
   if (std::isfinite(e.err) && e.err <= target_err * std::fabs(e.mean)) {
-    rule = "target_err";
+    rule = RULE_TARGET;
     return true;
   }
   return false;
 }
 
+/* ----------------------------------------------------------------------
+   abort conditions on the block values `row` of the block just ended:
+   trends = false: < and > (x, or x times the largest earlier block value;
+   with max, not before there is an earlier block); trends = true: rising
+   and falling over the last four blocks of the transient (the mirror of
+   the steady test: a change beyond tol |mean| plus twice the block
+   scatter).  Returns the index of the first condition that holds (-1:
+   none), its block value and threshold in abort_value, abort_threshold.
+------------------------------------------------------------------------- */
+
+int FixFlowControl::check_aborts(const std::vector<double> &row, bool trends)
+{
+  for (size_t j = 0; j < aborts.size(); ++j) {
+    const Abort &a = aborts[j];
+    const bool trend = a.op == ABORT_RISING || a.op == ABORT_FALLING;
+    if (trend != trends) continue;
+    if (!trend) {
+      const double x = row[a.value];
+      if (!std::isfinite(x)) continue;
+      double threshold = a.x;
+      if (a.relmax) {
+        if (!std::isfinite(value_max[a.value])) continue;
+        threshold = a.x * value_max[a.value];
+      }
+      if ((a.op == ABORT_LT && x < threshold) || (a.op == ABORT_GT && x > threshold)) {
+        abort_value = x;
+        abort_threshold = threshold;
+        return static_cast<int>(j);
+      }
+    } else {
+      double change, noise, mean;
+      if (!window_change(a.value, change, noise, mean)) continue;
+      const double threshold = a.x * std::fabs(mean) + noise;
+      if ((a.op == ABORT_RISING && change > threshold) || (a.op == ABORT_FALLING && -change > threshold)) {
+        abort_value = change;
+        abort_threshold = threshold;
+        return static_cast<int>(j);
+      }
+    }
+  }
+  return -1;
+}
+
+void FixFlowControl::fire_abort(int j)
+{
+  abort_fired = j;
+  abort_stage = stage;
+  outcome_code = j;
+  set_string(outcome_var, outcome_text());
+  if (comm->me != 0) return;
+  const Abort &a = aborts[j];
+  const std::string &name = values[a.value].name;
+  std::string how;
+  if (a.op == ABORT_LT || a.op == ABORT_GT)
+    how = fmt::format("{} = {:.4g} {} {:.4g}", name, abort_value, a.op == ABORT_LT ? "<" : ">",
+                      abort_threshold) +
+        (a.relmax ? fmt::format(" ({:g} x its largest block value {:.4g})", a.x, value_max[a.value]) : "");
+  else
+    how = fmt::format("{} {} by {:.4g} over the last two blocks (> {:.4g})", name,
+                      a.op == ABORT_RISING ? "rose" : "fell", std::fabs(abort_value), abort_threshold);
+  utils::logmesg(lmp, fmt::format("flow/control: abort {} in the {} after {} {:.4g}: {}\n", a.label,
+                                  stage_text(), progress_label, progress() - stage_start, how));
+}
+
+// the condition as text: "stopped: kinetic_energy < 0.001 max"
+std::string FixFlowControl::abort_text(int j) const
+{
+  const Abort &a = aborts[j];
+  const char *ops[] = {"<", ">", "rising", "falling"};
+  return fmt::format("{}: {} {} {:g}{}", a.label, values[a.value].name, ops[a.op], a.x,
+                     a.relmax ? " max" : "");
+}
+
+std::string FixFlowControl::rule_text(int code, const std::string &what) const
+{
+  switch (code) {
+    case RULE_MAX:
+      return "max_" + what;
+    case RULE_MIN:
+      return "min_" + what;
+    case RULE_TARGET:
+      return "target_err";
+    case RULE_ABORT:
+      return abort_fired >= 0 ? "abort " + abort_text(abort_fired) : std::string("abort");
+  }
+  return "";
+}
+
+std::string FixFlowControl::outcome_text() const
+{
+  if (outcome_code >= 0) return aborts[outcome_code].label;
+  if (outcome_code == OUTCOME_STEADY) return "steady";
+  if (outcome_code == OUTCOME_UNSTEADY) return "unsteady";
+  return "none";
+}
+
+std::string FixFlowControl::stage_text() const
+{
+  switch (stage) {
+    case TRANSIENT:
+      return "transient";
+    case PRODUCTION:
+      return "production";
+    case SCAN:
+      return "scan";
+  }
+  return "done";
+}
+
+/* ---------------------------------------------------------------------- */
+
 void FixFlowControl::end_block()
 {
   std::vector<double> row(values.size());
   for (size_t k = 0; k < values.size(); ++k) row[k] = block_value(values[k], block_sum, block_samples);
-  history.push_back(row);
+  if (stage == SCAN)
+    ++scan_blocks;    // the scan's blocks are not the production's
+  else
+    history.push_back(row);
+  last_row = row;
   block_sum.assign(series.size(), 0.0);
   block_samples = 0;
 
   const double now = platform::walltime();
-  (stage == TRANSIENT ? wall_transient : wall_production) += now - wall_mark;
+  (stage == TRANSIENT ? wall_transient : stage == SCAN ? wall_scan : wall_production) += now - wall_mark;
   wall_mark = now;
 
+  // aborts: in the transient, in a production that does not follow one, in the scan
+  int fired = -1;
+  if (stage == TRANSIENT || stage == SCAN || (stage == PRODUCTION && abort_fired < 0))
+    fired = check_aborts(row, false);
+
+  // the decision at this block end, then its screen line, then the next stage
   const double p = progress();
-  std::string event;
+  std::string event, note;
+  int next = stage;
+  bool steady = false;
   if (stage == TRANSIENT) {
-    const bool steady = steady_now();
-    if (steady || p - stage_start >= max_transient - 1e-9 * max_transient) {
-      steady_found = steady ? 1 : 0;
-      if (!steady && comm->me == 0)
-        error->warning(FLERR, "fix flow/control: no steady state after a transient of {} {}; the "
-                       "production starts anyway", p - stage_start, progress_label);
-      print_block();
-      time_to_steady = p - stage_start;
-      progress_transient_done = p - stage_start;
-      stage = PRODUCTION;
-      stage_start = p;
-      history.clear();
-      event = "steady";
+    steady = fired < 0 && steady_now();
+    const bool at_max = p - stage_start >= max_transient - 1e-9 * max_transient;
+    if (fired < 0 && !steady && at_max) fired = check_aborts(row, true);
+    if (fired >= 0 || steady || at_max) {
+      if (fired >= 0) {
+        fire_abort(fired);
+        note = "abort " + aborts[fired].label;
+      } else {
+        outcome_code = steady ? OUTCOME_STEADY : OUTCOME_UNSTEADY;
+        set_string(outcome_var, outcome_text());
+        if (!steady && comm->me == 0)
+          error->warning(FLERR, "fix flow/control: no steady state after a transient of {} {}; the "
+                         "production starts anyway", p - stage_start, progress_label);
+        note = steady ? "steady" : "no steady state";
+      }
+      if (fired >= 0 && !(after_abort > 0.0)) {
+        stop_code = RULE_ABORT;
+        production_length = 0.0;
+        next = DONE;
+        event = "done";
+      } else {
+        next = PRODUCTION;
+        event = fired >= 0 ? "abort" : "steady";
+      }
     }
   } else if (stage == PRODUCTION) {
-    std::string rule;
-    if (production_done(rule)) {
-      stop_rule = rule;
-      print_block();
-      stage = DONE;
-      write_summary();
+    int rule = RULE_NONE;
+    bool ended = false;
+    if (fired >= 0) {
+      fire_abort(fired);
+      rule = RULE_ABORT;
+      ended = true;
+    } else
+      ended = production_done(rule);
+    if (ended) {
+      stop_code = rule;
+      production_length = p - stage_start;
+      note = "stop: " + rule_text(rule, progress_label);
+      // a scan starts from a steady flow: after a production that followed
+      // a detected steady state and was not ended by an abort
+      if (max_scan > 0.0 && steady_found && abort_fired < 0) {
+        next = SCAN;
+        event = "scan";
+      } else {
+        next = DONE;
+        event = "done";
+      }
+    }
+  } else if (stage == SCAN) {
+    bool ended = false;
+    if (fired >= 0) {
+      fire_abort(fired);
+      scan_stop_code = RULE_ABORT;
+      ended = true;
+    } else if (p - stage_start >= max_scan - 1e-9 * max_scan) {
+      scan_stop_code = RULE_MAX;
+      ended = true;
+      if (comm->me == 0)
+        error->warning(FLERR, "fix flow/control: the scan reached its maximum {} {} without an abort "
+                       "condition holding", max_scan, progress_label);
+    }
+    if (ended) {
+      scan_length = p - stage_start;
+      note = "stop: " + (scan_stop_code == RULE_ABORT ? rule_text(RULE_ABORT, "") : "max_scan_" + progress_label);
+      next = DONE;
       event = "done";
     }
   }
-  if (event.empty()) print_block();
-  if (event.empty() && checkpoint_every > 0.0 && stage != DONE &&
-      p - last_checkpoint >= checkpoint_every * (1.0 - 1e-9))
+  print_block(note);
+
+  // the largest block values so far (after the checks: `max` compares with earlier blocks)
+  for (size_t k = 0; k < values.size(); ++k)
+    if (std::isfinite(row[k]) && !(row[k] <= value_max[k])) value_max[k] = row[k];
+
+  if (stage == TRANSIENT && next != TRANSIENT) {
+    steady_found = steady ? 1 : 0;
+    time_to_steady = progress_transient_done = p - stage_start;
+    history.clear();
+  }
+  if (next != stage) {
+    stage = next;
+    stage_start = p;
+    if (stage == SCAN) scan_blocks = 0;
+  }
+  if (event == "done") finish();
+  if (event.empty() && checkpoint_every > 0.0 && p - last_checkpoint >= checkpoint_every * (1.0 - 1e-9))
     event = "checkpoint";
-  if (event == "checkpoint" || event == "steady") last_checkpoint = p;
+  if (!event.empty() && event != "done") last_checkpoint = p;
   if (!event.empty()) halt(event);
 }
 
 void FixFlowControl::halt(const std::string &event)
 {
-  set_string(stage_var, stage == TRANSIENT ? "transient" : stage == PRODUCTION ? "production" : "done");
+  set_string(stage_var, stage_text());
   set_string(event_var, event);
   halted = true;
   timer->force_timeout();
@@ -676,9 +949,11 @@ void FixFlowControl::post_run()
 void FixFlowControl::update_eta()
 {
   const double p = progress();
-  const double spent = wall_transient + wall_production;
-  const double covered = progress_transient_done + (stage == TRANSIENT ? p - stage_start : 0.0) +
-      (stage == PRODUCTION ? p - stage_start : 0.0);
+  const double spent = wall_transient + wall_production + wall_scan;
+  const double in_stage = stage == DONE ? 0.0 : p - stage_start;
+  const bool produced = (stage == SCAN || stage == DONE) && std::isfinite(production_length);
+  const double covered = (stage != TRANSIENT ? progress_transient_done : 0.0) +
+      (produced ? production_length : 0.0) + in_stage;
   if (!(covered > 0.0) || !(spent > 0.0)) {
     eta_seconds = NaN;
     return;
@@ -689,8 +964,10 @@ void FixFlowControl::update_eta()
     // at least the blocks the steady-state test still needs, then the minimum production
     const double per_block = (p - stage_start) / std::max<size_t>(1, history.size());
     left = std::max(0.0, steady_blocks - static_cast<double>(history.size())) * per_block + min_production;
+  } else if (stage == PRODUCTION && abort_fired >= 0) {
+    left = std::max(0.0, after_abort - in_stage);
   } else if (stage == PRODUCTION) {
-    const double done = p - stage_start;
+    const double done = in_stage;
     double needed = min_production;
     if (target_value >= 0) {
       const Estimate e = estimate(target_value);
@@ -702,33 +979,48 @@ void FixFlowControl::update_eta()
     }
     needed = std::min(needed, max_production);
     left = std::max(0.0, needed - done);
+  } else if (stage == SCAN) {
+    left = std::max(0.0, max_scan - in_stage);    // an upper bound: an abort ends it earlier
   }
   eta_seconds = left * per;
 }
 
-void FixFlowControl::print_block()
+// one screen line per block, before the stage changes; note: the decision
+// taken at this block end (steady, abort ..., stop: ...)
+void FixFlowControl::print_block(const std::string &note)
 {
   update_eta();
   if (comm->me != 0) return;
+  const size_t nb = stage == SCAN ? scan_blocks : history.size();
   const double p = progress() - stage_start;
-  const size_t nb = history.size();
+  // the first two values and those of the abort conditions
+  std::vector<int> shown;
+  for (size_t k = 0; k < values.size() && k < 2; ++k) shown.push_back(static_cast<int>(k));
+  for (const auto &a : aborts)
+    if (std::find(shown.begin(), shown.end(), a.value) == shown.end()) shown.push_back(a.value);
   std::string line;
   if (stage == TRANSIENT) {
     line = fmt::format("flow/control: transient block {}, {} {:.3g} (max {:.3g})", nb, progress_label,
                        p, max_transient);
-    for (size_t k = 0; k < values.size() && k < 2; ++k)
-      line += fmt::format("  {} = {:.4g}", values[k].name, history.back()[k]);
-    line += fmt::format("  steady = {}  ETA >= {}", steady_now() ? 1 : 0, hms(eta_seconds));
+    for (int k : shown) line += fmt::format("  {} = {:.4g}", values[k].name, last_row[k]);
+    line += fmt::format("  steady = {}", steady_now() ? 1 : 0);
+  } else if (stage == SCAN) {
+    line = fmt::format("flow/control: scan block {}, {} {:.3g} (max {:.3g})", nb, progress_label, p,
+                       max_scan);
+    for (int k : shown) line += fmt::format("  {} = {:.4g}", values[k].name, last_row[k]);
   } else {
-    const char *name = stage == DONE ? "production done" : "production";
-    line = fmt::format("flow/control: {} block {}, {} {:.3g} of {:.3g}..{:.3g}", name, nb,
-                       progress_label, p, min_production, max_production);
+    const bool fixed = abort_fired >= 0;    // the production after an abort
+    line = fmt::format("flow/control: production block {}, {} {:.3g} of {:.3g}..{:.3g}", nb,
+                       progress_label, p, fixed ? after_abort : min_production,
+                       fixed ? after_abort : max_production);
     for (size_t k = 0; k < values.size() && k < 2; ++k) {
       const Estimate e = estimate(static_cast<int>(k));
       line += fmt::format("  {} = {:.4g} +- {}", values[k].name, e.mean,
                           std::isfinite(e.err) ? fmt::format("{:.2g}", e.err) : std::string("n/a"));
     }
-    if (target_value >= 0) {
+    for (int k : shown)
+      if (k >= 2) line += fmt::format("  {} (block) = {:.4g}", values[k].name, last_row[k]);
+    if (target_value >= 0 && !fixed) {
       const Estimate e = estimate(target_value);
       line += fmt::format("  {} rel err {} (target {:.3g})", values[target_value].name,
                           std::isfinite(e.err) && e.mean != 0.0
@@ -736,9 +1028,27 @@ void FixFlowControl::print_block()
                               : std::string("n/a"),
                           target_err);
     }
-    line += stage == DONE ? fmt::format("  stop: {}", stop_rule) : "  ETA " + hms(eta_seconds);
   }
+  if (!note.empty())
+    line += "  " + note;
+  else
+    line += (stage == TRANSIENT ? "  ETA >= " : "  ETA ") + hms(eta_seconds);
   utils::logmesg(lmp, line + "\n");
+}
+
+// value k now: its production mean once the production has samples, else
+// the value of the last block (0 before the first)
+double FixFlowControl::current_mean(int k) const
+{
+  const Value &v = values[k];
+  if (total_samples > 0) {
+    const double A = total_sum[v.a] / total_samples;
+    if (v.b < 0) return A;
+    const double B = total_sum[v.b] / total_samples;
+    if ((B <= 0.0 && v.q != std::floor(v.q)) || (B == 0.0 && v.q < 0)) return NaN;
+    return A * std::pow(B, v.q);
+  }
+  return last_row.empty() ? 0.0 : last_row[k];
 }
 
 double FixFlowControl::compute_vector(int n)
@@ -747,15 +1057,42 @@ double FixFlowControl::compute_vector(int n)
     case OUT_STAGE:
       return stage;
     case OUT_PROGRESS:
-      return progress() - stage_start;
+      return stage == DONE ? 0.0 : progress() - stage_start;
     case OUT_STAGE_PROGRESS:
       return stage == TRANSIENT ? progress() - stage_start : progress_transient_done;
     case OUT_ETA:
       return std::isfinite(eta_seconds) ? eta_seconds : -1.0;
     case OUT_BLOCKS:
-      return static_cast<double>(history.size());
+      return static_cast<double>(stage == SCAN ? scan_blocks : history.size());
   }
+  if (n >= NOUT && n < NOUT + static_cast<int>(values.size())) return current_mean(n - NOUT);
   return 0.0;
+}
+
+/* ----------------------------------------------------------------------
+   fix_modify ID summary FILE [record ITEM ...]: write the summary now,
+   with the record items of the fix command followed by these (evaluated
+   now), for decks that add results computed after the stages (e.g. from
+   depth profiles)
+------------------------------------------------------------------------- */
+
+int FixFlowControl::modify_param(int narg, char **arg)
+{
+  if (strcmp(arg[0], "summary") != 0) return 0;
+  if (narg < 2)
+    error->all(FLERR, "fix_modify {} summary: usage: fix_modify {} summary FILE [record ITEM ...]", id, id);
+  std::vector<std::string> extra;
+  if (narg > 2) {
+    if (strcmp(arg[2], "record") != 0)
+      error->all(FLERR, "fix_modify {} summary {}: expected record after the file name, got {}", id,
+                 arg[1], arg[2]);
+    for (int i = 3; i < narg; ++i) extra.emplace_back(arg[i]);
+  }
+  if (stage != DONE)
+    error->all(FLERR, "fix_modify {} summary: the stages are not done (stage {}): write the summary "
+               "after the event done", id, stage_text());
+  write_json(arg[1], extra);
+  return narg;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -778,30 +1115,66 @@ std::string FixFlowControl::record_text(const std::string &item) const
   return text;
 }
 
-void FixFlowControl::write_summary()
+// the end of the stages: the summary on screen, and as JSON with `summary`
+void FixFlowControl::finish()
 {
-  // summary: on screen and as JSON (rank 0 writes; all ranks agree on the numbers)
+  print_summary();
+  if (comm->me == 0 && !series_file.empty()) write_series();
+  if (!summary_file.empty()) write_json(summary_file, {});
+}
+
+void FixFlowControl::print_summary()
+{
   std::vector<Estimate> est;
   for (size_t k = 0; k < values.size(); ++k) est.push_back(estimate(static_cast<int>(k)));
-  const double p = progress() - stage_start;
-  const double step_progress = total_samples > 0 ? p / (static_cast<double>(total_samples) * sample_every) : NaN;
   if (comm->me != 0) return;
-
   std::string screen = fmt::format("\n==================== flow/control summary ====================\n"
                                    " production {} = {:.4g} in {} blocks; stop rule: {}\n",
-                                   progress_label, p, history.size(), stop_rule);
+                                   progress_label, production_length, history.size(),
+                                   rule_text(stop_code, progress_label));
   for (size_t k = 0; k < values.size(); ++k)
     screen += fmt::format(" {:<12} = {:.6g} +/- {}\n", values[k].name, est[k].mean,
                           std::isfinite(est[k].err) ? fmt::format("{:.3g}", est[k].err) : "n/a (" + est[k].why + ")");
   screen += fmt::format(" transient {} = {:.4g} (steady state {})\n", progress_label, time_to_steady,
                         steady_found ? "detected" : "NOT detected");
+  if (!aborts.empty() || outcome_code != OUTCOME_NONE)
+    screen += fmt::format(" outcome: {}{}\n", outcome_text(),
+                          abort_fired >= 0 ? fmt::format(" (abort {} in the {})", abort_text(abort_fired),
+                                                         abort_stage == SCAN ? "scan"
+                                                         : abort_stage == PRODUCTION ? "production"
+                                                                                     : "transient")
+                                           : std::string());
+  if (max_scan > 0.0)
+    screen += std::isfinite(scan_length)
+        ? fmt::format(" scan {} = {:.4g} in {} blocks; stop rule: {}\n", progress_label, scan_length,
+                      scan_blocks,
+                      scan_stop_code == RULE_ABORT ? rule_text(RULE_ABORT, "") : "max_scan_" + progress_label)
+        : std::string(" scan: not run (it follows a steady production not ended by an abort)\n");
   screen += "==============================================================\n";
   utils::logmesg(lmp, screen);
+}
 
-  if (!series_file.empty()) write_series();
-  if (summary_file.empty()) return;
+// the entries of the summary, in order, as (key, JSON text); the records of
+// the fix command, then `extra`; a key twice is an error
+std::vector<std::pair<std::string, std::string>> FixFlowControl::summary_items(
+    const std::vector<std::string> &extra) const
+{
+  std::vector<Estimate> est;
+  for (size_t k = 0; k < values.size(); ++k) est.push_back(estimate(static_cast<int>(k)));
+  const double p = production_length;
+  const size_t nb = history.size();
+  const double step_progress = total_samples > 0 && std::isfinite(p)
+      ? p / (static_cast<double>(total_samples) * sample_every) : NaN;
+  const char *stage_names[] = {"transient", "production", "done", "scan"};
+
   std::vector<std::pair<std::string, std::string>> items;
-  auto add = [&](const std::string &key, const std::string &json) { items.emplace_back(key, json); };
+  auto add = [&](const std::string &key, const std::string &json) {
+    for (const auto &it : items)
+      if (it.first == key)
+        error->all(FLERR, "fix flow/control: the summary has the key {} twice (a record, value or label "
+                   "named like an entry of the fix's own?)", key);
+    items.emplace_back(key, json);
+  };
   for (size_t k = 0; k < values.size(); ++k) {
     const auto &v = values[k];
     add(v.name, json_number(est[k].mean));
@@ -812,7 +1185,6 @@ void FixFlowControl::write_summary()
     add(v.name + "_tau_int", json_number(est[k].tau * sample_every * step_progress));
     add(v.name + "_n_eff", json_number(est[k].neff));
     // the block error of earlier versions (independent blocks assumed), for comparison
-    const size_t nb = history.size();
     double s = 0.0, s2 = 0.0;
     for (const auto &row : history) {
       s += row[k];
@@ -830,41 +1202,76 @@ void FixFlowControl::write_summary()
                                     "c = {:g}), automated blocking (Jonsson 2018)",
                                     window_c)));
   add(progress_label, json_number(p));
-  add("blocks", json_number(static_cast<double>(history.size())));
-  add("block_" + progress_label, json_number(p / std::max<size_t>(1, history.size())));
-  add("stop_rule", json_string(stop_rule));
+  add("blocks", json_number(static_cast<double>(nb)));
+  add("block_" + progress_label, json_number(nb > 0 ? p / nb : NaN));
+  add("stop_rule", stop_code == RULE_NONE ? "null" : json_string(rule_text(stop_code, progress_label)));
   add("min_" + progress_label, json_number(min_production));
   add("max_" + progress_label, json_number(max_production));
   add("target_err", target_value >= 0 ? json_number(target_err) : "null");
   add("target", target_value >= 0 ? json_string(values[target_value].name) : "null");
   add("time_to_steady", json_number(time_to_steady));
   add("steady_detected", json_number(steady_found));
+  add("outcome", json_string(outcome_text()));
+  if (!aborts.empty()) {
+    add("abort", abort_fired >= 0 ? json_string(aborts[abort_fired].label) : "null");
+    add("abort_rule", abort_fired >= 0 ? json_string(abort_text(abort_fired)) : "null");
+    add("abort_stage", abort_fired >= 0 ? json_string(stage_names[abort_stage]) : "null");
+    add("abort_value", abort_fired >= 0 ? json_number(abort_value) : "null");
+    add("abort_threshold", abort_fired >= 0 ? json_number(abort_threshold) : "null");
+    add("after_abort", json_number(after_abort));
+    // the largest block values that the max conditions compared with
+    for (size_t k = 0; k < values.size(); ++k) {
+      bool relmax = false;
+      for (const auto &a : aborts) relmax = relmax || (a.relmax && a.value == static_cast<int>(k));
+      if (relmax) add(values[k].name + "_max", json_number(value_max[k]));
+    }
+  }
+  if (max_scan > 0.0) {
+    add("scan_" + progress_label, json_number(scan_length));
+    add("max_scan_" + progress_label, json_number(max_scan));
+    add("scan_blocks", json_number(scan_blocks));
+    add("scan_stop_rule", scan_stop_code == RULE_ABORT ? json_string(rule_text(RULE_ABORT, ""))
+                          : scan_stop_code == RULE_MAX ? json_string("max_scan_" + progress_label)
+                                                       : "null");
+  }
   add("steps", json_number(static_cast<double>(update->ntimestep)));
   add("production_steps", json_number(static_cast<double>(total_samples) * sample_every));
   add("timestep", json_number(update->dt));
   add("wall_transient", json_number(wall_transient));
   add("wall_production", json_number(wall_production));
-  for (const auto &r : records) {
+  if (max_scan > 0.0) add("wall_scan", json_number(wall_scan));
+  std::vector<std::string> all = records;
+  all.insert(all.end(), extra.begin(), extra.end());
+  for (const auto &r : all) {
     const std::string key = record_key(r);
     const std::string text = record_text(r);
     double x;
-    if (parse_number(text, x)) {
+    if (text == "null")
+      add(key, "null");
+    else if (parse_number(text, x)) {
       add(key, json_number(x));
       if (!std::isfinite(x)) add(key + "_reason", json_string("not a finite number: " + text));
     } else
       add(key, json_string(text));
   }
+  return items;
+}
+
+void FixFlowControl::write_json(const std::string &file, const std::vector<std::string> &extra)
+{
+  const auto items = summary_items(extra);    // on all ranks: variables may need them
+  if (comm->me != 0) return;
   std::string out = "{\n";
   for (size_t k = 0; k < items.size(); ++k)
     out += "  " + json_string(items[k].first) + ": " + items[k].second + (k + 1 < items.size() ? ",\n" : "\n");
   out += "}\n";
-  const std::string tmp = summary_file + ".tmp";
+  const std::string tmp = file + ".tmp";
   FILE *fp = fopen(tmp.c_str(), "w");
   if (!fp) error->one(FLERR, "fix flow/control: cannot write {}: {}", tmp, utils::getsyserror());
   fputs(out.c_str(), fp);
   fclose(fp);
-  if (rename(tmp.c_str(), summary_file.c_str()) != 0)
-    error->one(FLERR, "fix flow/control: cannot rename {} to {}: {}", tmp, summary_file, utils::getsyserror());
+  if (rename(tmp.c_str(), file.c_str()) != 0)
+    error->one(FLERR, "fix flow/control: cannot rename {} to {}: {}", tmp, file, utils::getsyserror());
 }
 
 // the production's bins (one line per bin, one column per sampled variable),
@@ -919,6 +1326,21 @@ void FixFlowControl::write_restart(FILE *fp)
   d.push_back(wall_transient);
   d.push_back(wall_production);
   d.push_back(progress_transient_done);
+  // version 3: the abort and scan state
+  for (double x : value_max) d.push_back(x);
+  d.push_back(last_row.size());
+  for (double x : last_row) d.push_back(x);
+  d.push_back(abort_fired);
+  d.push_back(abort_stage);
+  d.push_back(abort_value);
+  d.push_back(abort_threshold);
+  d.push_back(outcome_code);
+  d.push_back(stop_code);
+  d.push_back(production_length);
+  d.push_back(scan_length);
+  d.push_back(scan_blocks);
+  d.push_back(scan_stop_code);
+  d.push_back(wall_scan);
   std::string text;
   for (const auto &r : record_values) text += r + '\n';
   d.push_back(text.size());
@@ -935,7 +1357,8 @@ void FixFlowControl::restart(char *buf)
   auto *d = reinterpret_cast<double *>(buf);
   size_t i = 0;
   auto next = [&]() { return d[i++]; };
-  if (static_cast<int>(next()) != RESTART_VERSION)
+  const int version = static_cast<int>(next());
+  if (version != RESTART_VERSION && version != 2)
     error->all(FLERR, "fix flow/control: the restart file holds a state of another version");
   const auto ns = static_cast<size_t>(next()), nv = static_cast<size_t>(next());
   if (ns != series.size() || nv != values.size())
@@ -967,6 +1390,28 @@ void FixFlowControl::restart(char *buf)
   wall_transient = next();
   wall_production = next();
   progress_transient_done = next();
+  if (version >= 3) {
+    for (auto &x : value_max) x = next();
+    last_row.assign(static_cast<size_t>(next()), 0.0);
+    for (auto &x : last_row) x = next();
+    abort_fired = static_cast<int>(next());
+    abort_stage = static_cast<int>(next());
+    abort_value = next();
+    abort_threshold = next();
+    outcome_code = static_cast<int>(next());
+    stop_code = static_cast<int>(next());
+    production_length = next();
+    scan_length = next();
+    scan_blocks = static_cast<int>(next());
+    scan_stop_code = static_cast<int>(next());
+    wall_scan = next();
+    if (abort_fired >= static_cast<int>(aborts.size()) || outcome_code >= static_cast<int>(aborts.size()))
+      error->all(FLERR, "fix flow/control: the restart file's state ended on abort condition {}, this "
+                 "fix has {}: define the fix as in the run that wrote it",
+                 std::max(abort_fired, outcome_code) + 1, aborts.size());
+  } else if (stage != TRANSIENT) {    // a version-2 state: the steady state was found or not
+    outcome_code = steady_found ? OUTCOME_STEADY : OUTCOME_UNSTEADY;
+  }
   const auto ntext = static_cast<size_t>(next());
   const std::string text(buf + i * sizeof(double), ntext);
 
@@ -988,5 +1433,6 @@ void FixFlowControl::restart(char *buf)
                    "has {} = {}: pass the same value to continue it", key, old, key, cur);
     }
   }
-  set_string(stage_var, stage == TRANSIENT ? "transient" : stage == PRODUCTION ? "production" : "done");
+  set_string(stage_var, stage_text());
+  set_string(outcome_var, outcome_text());
 }

@@ -9,7 +9,8 @@ sqrt(2 D kT / (N m T)) (for T >> D) and the integrated autocorrelation time
 2 D: the fix's estimate must find both.  The same deck checks the stop
 rules, the "n/a" of a one-block production, the JSON of recorded numbers
 and the errors of bad arguments.  Synthetic series (functions of the step)
-check the steady tests."""
+check the abort conditions, the production after an abort, the scan stage,
+the steady tests and the summary written with fix_modify."""
 
 from __future__ import annotations
 
@@ -154,7 +155,11 @@ def test_bad_arguments_are_named(tmp_path, change, message):
 
 # ------------------------------------------------------------ synthetic series
 # fix flow/control on synthetic series (docs/fix_flow_control.md): the
-# steady tests (halves, trend) and the errors of their keyword.
+# abort conditions (< and > on block values, relative to the largest earlier
+# block value with max, rising at the end of a transient), the production
+# after an abort, the scan stage, the steady tests (halves, trend), the
+# summary written with fix_modify, a state restored in the middle of a scan,
+# and the errors of the new keywords.
 #
 # The decks hold one atom that does not move: the sampled variables are
 # functions of the step, so that every block value, decision and summary
@@ -176,7 +181,7 @@ variable        p equal step
 STAGES = """
 label stage
   run           1000000 post no
-  print         "EVENT ${event} ${stage}"
+  print         "EVENT ${event} ${stage} ${outcome}"
   EXTRA
   if "${event} != done" then "jump SELF stage"
 """
@@ -184,6 +189,10 @@ label stage
 
 def deck(fix: str, variables: str = "", extra: str = "", after: str = "") -> str:
     return PREAMBLE + variables + fix + STAGES.replace("EXTRA", extra) + after
+
+
+def events(run) -> list[tuple[str, str, str]]:
+    return [tuple(line.split()[1:4]) for line in run.stdout.splitlines() if line.startswith("EVENT ")]
 
 
 def block_means(f, first: int, count: int) -> list[float]:
@@ -214,6 +223,102 @@ def trend_steady_block(m: list[float], tol: float, n: int) -> int:
     raise AssertionError("no steady block")
 
 
+def decay(s: float) -> float:
+    return math.exp(-s / 100)
+
+
+FIX_DECAY = ("fix control all flow/control sample 10 block 50 progress v_p label step value x v_x "
+             "steady x rel 0.02 abort stopped x < 0.001 max transient 10000 production 500 500 "
+             "AFTER summary out.json\n")
+
+
+# ------------------------------------------------------------ aborts
+
+
+def test_abort_ends_the_transient(lammps):
+    """x = exp(-step/100) never settles in relative terms; `abort stopped x <
+    0.001 max` ends the transient at the first block whose mean is below
+    1e-3 times the largest earlier one (the first), with event done, the
+    condition in stop_rule and the summary of the stage it stopped in."""
+    run = lammps(deck(FIX_DECAY.replace("AFTER", ""), "variable x equal exp(-step/100)\n"))
+    m = block_means(decay, 1, 40)
+    k = next(k for k in range(2, 41) if m[k - 1] < 1e-3 * max(m[:k - 1]))
+    assert k == 15
+    assert events(run) == [("done", "done", "stopped")]
+    s = json.loads((run.workdir / "out.json").read_text())
+    assert s["stop_rule"] == "abort stopped: x < 0.001 max"
+    assert (s["abort"], s["abort_stage"], s["outcome"]) == ("stopped", "transient", "stopped")
+    assert s["steps"] == k * BLOCK and s["time_to_steady"] == k * BLOCK
+    assert s["steady_detected"] == 0 and s["blocks"] == 0 and s["production_steps"] == 0
+    assert s["abort_value"] == pytest.approx(m[k - 1], rel=1e-12)
+    assert s["abort_threshold"] == pytest.approx(1e-3 * m[0], rel=1e-12)
+    assert s["x_max"] == pytest.approx(m[0], rel=1e-12)
+    # no production: no mean, and the reason
+    assert s["x"] is None and s["x_err_reason"] == "no production samples"
+    assert "flow/control: abort stopped in the transient after step 750" in run.stdout
+
+
+def test_abort_then_a_production_of_fixed_length(lammps):
+    """after_abort 100: the abort's event is abort (the deck starts its
+    outputs), then a production of two blocks records the state the flow
+    ended in; its means are the summary's values."""
+    run = lammps(deck(FIX_DECAY.replace("AFTER", "after_abort 100"),
+                      "variable x equal exp(-step/100)\n",
+                      extra='print "MEAN $(f_control[6]:%.17g)"'))
+    assert events(run) == [("abort", "production", "stopped"), ("done", "done", "stopped")]
+    s = json.loads((run.workdir / "out.json").read_text())
+    production = block_means(decay, 16, 2)
+    mean = sum(production) / 2
+    assert s["stop_rule"] == "abort stopped: x < 0.001 max"
+    assert s["blocks"] == 2 and s["step"] == 100 and s["production_steps"] == 100
+    assert s["steps"] == 17 * BLOCK
+    assert s["x"] == pytest.approx(mean, rel=1e-12)
+    # f_control[6]: the value's current mean (the last block's in the transient)
+    means = [float(line.split()[1]) for line in run.stdout.splitlines() if line.startswith("MEAN ")]
+    assert means[0] == pytest.approx(block_means(decay, 15, 1)[0], rel=1e-12)
+    assert means[1] == pytest.approx(mean, rel=1e-12)
+
+
+def test_abort_in_the_production(lammps):
+    """`abort accelerating y > 1` (absolute) ends a production that started
+    from a steady state: stop_rule names it, the production's statistics
+    end with the block that crossed."""
+    fix = ("fix control all flow/control sample 10 block 50 progress v_p label step value c v_c "
+           "value y v_y steady c abs 0.01 abort accelerating y > 1 transient 10000 "
+           "production 2000 2000 summary out.json\n")
+    run = lammps(deck(fix, "variable c equal 1.0\nvariable y equal (step>600)*5\n"))
+    assert events(run) == [("steady", "production", "steady"), ("done", "done", "accelerating")]
+    s = json.loads((run.workdir / "out.json").read_text())
+    assert s["time_to_steady"] == 200 and s["steady_detected"] == 1
+    assert (s["abort"], s["abort_stage"]) == ("accelerating", "production")
+    assert s["stop_rule"] == "abort accelerating: y > 1"
+    assert s["step"] == 450 and s["blocks"] == 9 and s["steps"] == 650
+    assert s["abort_value"] == 5 and s["abort_threshold"] == 1
+    assert s["c"] == 1 and s["c_err"] == 0
+    assert "x_max" not in s and "y_max" not in s     # no `max` condition
+
+
+def test_rising_at_the_end_of_the_transient(lammps):
+    """A value that keeps rising: without a trend condition the production
+    starts after the transient's maximum (outcome unsteady); with `abort
+    accelerating r rising 0.02` the run ends there as accelerating."""
+    base = ("fix control all flow/control sample 10 block 50 progress v_p label step value r v_r "
+            "steady r rel 0.02 steady_test trend 6 transient 500 production 100 100 ABORT "
+            "summary out.json\n")
+    var = "variable r equal 1+step/100\n"
+    plain = lammps(deck(base.replace("ABORT", "abort stopped r < 0.001 max"), var))
+    assert events(plain) == [("steady", "production", "unsteady"), ("done", "done", "unsteady")]
+    s = json.loads((plain.workdir / "out.json").read_text())
+    assert s["outcome"] == "unsteady" and s["steady_detected"] == 0 and s["abort"] is None
+    rising = lammps(deck(base.replace("ABORT", "abort accelerating r rising 0.02"), var))
+    assert events(rising) == [("done", "done", "accelerating")]
+    s = json.loads((rising.workdir / "out.json").read_text())
+    assert s["stop_rule"] == "abort accelerating: r rising 0.02"
+    assert s["time_to_steady"] == 500 and s["abort_stage"] == "transient"
+    # the trend over the last 6 blocks times 6: 6 blocks x 0.5 per block
+    assert s["abort_value"] == pytest.approx(3.0, rel=1e-12)
+
+
 # ------------------------------------------------------------ steady tests
 
 
@@ -238,16 +343,100 @@ def test_steady_tests_halves_and_trend(lammps):
         assert s["steady_detected"] == 1 and s["time_to_steady"] == k * BLOCK, (test, k)
 
 
+# ------------------------------------------------------------ scan
+
+
+SCAN_FIX = ("fix control all flow/control sample 10 block 50 progress v_p label step value c v_c "
+            "steady c abs 0.01 abort stopped c < 0.001 max transient 10000 production 200 200 "
+            "scan 5000 record n=3\n")
+# at the event scan the deck starts changing its parameter: here c decays
+SCAN_START = ('if "${event} == scan" then "variable s0 equal $(step)" "variable c delete" '
+              '"variable c equal exp(-(step-${s0})/100)"')
+SCAN_END = ("fix_modify control summary out.json record s0 theta_event=null label:tag\n"
+            "variable tag string done\n"
+            "fix_modify control summary out2.json record tag\n")
+
+
+def scan_expectations():
+    # steady at block 4 (step 200), production 4 blocks (to step 400), then
+    # c = exp(-(step-400)/100): the first scan block below 1e-3 x 1
+    m = block_means(decay, 1, 40)
+    k = next(k for k in range(1, 41) if m[k - 1] < 1e-3)
+    return k, m[k - 1]
+
+
+def test_scan_runs_until_an_abort_and_keeps_the_production(lammps):
+    k, value = scan_expectations()
+    run = lammps(deck(SCAN_FIX, "variable c equal 1.0\nvariable tag string scan\n", SCAN_START,
+                      SCAN_END))
+    assert events(run) == [("steady", "production", "steady"), ("scan", "scan", "steady"),
+                           ("done", "done", "stopped")]
+    s = json.loads((run.workdir / "out.json").read_text())
+    # the production's statistics: c = 1 over 4 blocks, untouched by the scan
+    assert s["c"] == 1 and s["c_err"] == 0 and s["blocks"] == 4 and s["step"] == 200
+    assert s["stop_rule"] == "max_step"
+    assert s["scan_step"] == k * BLOCK and s["scan_blocks"] == k
+    assert s["scan_stop_rule"] == "abort stopped: c < 0.001 max"
+    assert (s["outcome"], s["abort_stage"]) == ("stopped", "scan")
+    assert s["abort_value"] == pytest.approx(value, rel=1e-12)
+    assert s["steps"] == 400 + k * BLOCK and s["c_max"] == 1
+    # the records of fix_modify: evaluated now, the text null as JSON null
+    assert s["s0"] == 400 and s["theta_event"] is None and s["label"] == "scan" and s["n"] == 3
+    s2 = json.loads((run.workdir / "out2.json").read_text())
+    assert s2["tag"] == "done" and "s0" not in s2
+    assert {k2: v for k2, v in s2.items() if not k2.startswith("wall") and k2 != "tag"} == \
+        {k2: v for k2, v in s.items()
+         if not k2.startswith("wall") and k2 not in ("s0", "theta_event", "label")}
+
+
+def test_scan_state_restored_from_a_restart_file(lammps):
+    """A state written in the scan and read back (clear, read_restart, the
+    same fix) ends with the summary of the run never interrupted."""
+    k, _ = scan_expectations()
+    straight = lammps(deck(SCAN_FIX, "variable c equal 1.0\nvariable tag string scan\n", SCAN_START,
+                           SCAN_END))
+    restore = (SCAN_START + "\n"
+               '  if "${event} == scan" then "write_restart state.restart" "clear" '
+               '"read_restart state.restart" "include fix.in"')
+    split_dir = straight.workdir.parent / "split"
+    split_dir.mkdir()
+    (split_dir / "fix.in").write_text(SCAN_FIX)
+    split = run_lammps(deck(SCAN_FIX, "variable c equal 1.0\nvariable tag string scan\n", restore,
+                            SCAN_END), split_dir)
+    assert events(split)[-1] == ("done", "done", "stopped")
+    a = json.loads((straight.workdir / "out.json").read_text())
+    b = json.loads((split_dir / "out.json").read_text())
+    drop = {"wall_transient", "wall_production", "wall_scan"}
+    assert {key: v for key, v in a.items() if key not in drop} == \
+        {key: v for key, v in b.items() if key not in drop}
+    assert b["scan_blocks"] == k
+
+
 # ------------------------------------------------------------ errors
 
 
 @pytest.mark.parametrize("fix, message", [
+    ("abort stopped x << 1", "accepted <, >, rising, falling"),
+    ("abort steady x < 1", "the label must not be steady, unsteady or none"),
+    ("abort stopped x rising 0.1 max", "max applies to < and > only"),
+    ("abort stopped z < 1", "z is not a value defined before"),
+    ("scan 100", "needs an abort condition"),
     ("steady_test halves 5", "an even number of blocks >= 4"),
     ("steady_test trend 3", "4 blocks or more"),
     ("steady_test median 6", "accepted halves, trend"),
+    ("after_abort -1", "must be >= 0"),
+    ("record steps=3", "the summary has the key steps twice"),
 ])
 def test_bad_keywords(lammps, fix, message):
     run = lammps(PREAMBLE + "variable x equal step\n"
                  "fix control all flow/control sample 10 block 50 progress v_p value x v_x " + fix + "\n",
                  check=False)
     assert run.returncode == 1 and message in run.error_text(), run.stdout[-1500:]
+
+
+def test_summary_before_the_end_is_refused(lammps):
+    run = lammps(PREAMBLE + "variable x equal 1.0\n"
+                 "fix control all flow/control sample 10 block 50 progress v_p value x v_x "
+                 "transient 10000\nrun 100\nfix_modify control summary out.json\n", check=False)
+    assert run.returncode == 1 and "the stages are not done (stage transient)" in run.error_text()
+    assert not (run.workdir / "out.json").exists()
