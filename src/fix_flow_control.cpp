@@ -69,11 +69,21 @@ std::string json_string(const std::string &s)
   std::string out = "\"";
   for (unsigned char c : s) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
       default:
         if (c < 0x20) {
           char buf[8];
@@ -115,12 +125,11 @@ std::string hms(double seconds)
 FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), sample_every(0), block_steps(0), progress_label("strain"), iprogress(-1),
     min_production(10.0), max_production(40.0), max_transient(40.0), checkpoint_every(0.0),
-    target_value(-1), target_err(0.0), window_c(5.0), error_method(ERR_MAX), stage_var("stage"), event_var("event"),
-    maxbins(4096), stage(TRANSIENT), started(0), origin(0), next_sample(0), block_samples(0),
-    stage_start(0.0), time_to_steady(NaN), steady_found(0), last_checkpoint(0.0),
-    total_samples(0), bin_size(1), bin_fill(0), nbins(0), wall_transient(0.0),
-    wall_production(0.0), progress_transient_done(0.0), wall_mark(0.0), eta_seconds(NaN),
-    halted(false)
+    target_value(-1), target_err(0.0), window_c(5.0), error_method(ERR_MAX), stage_var("stage"),
+    event_var("event"), maxbins(4096), stage(TRANSIENT), started(0), origin(0), next_sample(0),
+    block_samples(0), stage_start(0.0), time_to_steady(NaN), steady_found(0), last_checkpoint(0.0),
+    total_samples(0), bin_size(1), bin_fill(0), nbins(0), wall_transient(0.0), wall_production(0.0),
+    progress_transient_done(0.0), wall_mark(0.0), eta_seconds(NaN), halted(false)
 {
   after_abort = max_scan = 0.0;
   steady_trend = 0;
@@ -156,11 +165,10 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
                name);
     return -1;
   };
-  const char *keywords[] = {"sample",  "block",      "progress",   "value",   "steady",
-                            "production", "transient", "target",   "checkpoint", "label",
-                            "window",  "stage",      "event",      "summary", "record",
-                            "errors",  "series",     "abort",      "after_abort", "scan",
-                            "outcome", "steady_test"};
+  const char *keywords[] = {
+      "sample",     "block", "progress",    "value", "steady",  "production", "transient", "target",
+      "checkpoint", "label", "window",      "stage", "event",   "summary",    "record",    "errors",
+      "series",     "abort", "after_abort", "scan",  "outcome", "steady_test"};
   auto is_keyword = [&](const char *s) {
     for (const char *kw : keywords)
       if (strcmp(s, kw) == 0) return true;
@@ -188,17 +196,20 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
     if (kw == "sample") {
       need(iarg, 1, "sample");
       sample_every = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
-      if (sample_every < 1) error->all(FLERR, "fix flow/control: sample = {}: must be >= 1 step", sample_every);
+      if (sample_every < 1)
+        error->all(FLERR, "fix flow/control: sample = {}: must be >= 1 step", sample_every);
       iarg += 2;
     } else if (kw == "block") {
       need(iarg, 1, "block");
       block_steps = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
-      if (block_steps < 1) error->all(FLERR, "fix flow/control: block = {}: must be >= 1 step", block_steps);
+      if (block_steps < 1)
+        error->all(FLERR, "fix flow/control: block = {}: must be >= 1 step", block_steps);
       iarg += 2;
     } else if (kw == "progress") {
       need(iarg, 1, "progress");
       if (!utils::strmatch(arg[iarg + 1], "^v_"))
-        error->all(FLERR, "fix flow/control: progress {}: expected v_name (an equal-style variable)",
+        error->all(FLERR,
+                   "fix flow/control: progress {}: expected v_name (an equal-style variable)",
                    arg[iarg + 1]);
       progress_name = arg[iarg + 1] + 2;
       iarg += 2;
@@ -207,7 +218,8 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
       Value v;
       v.name = arg[iarg + 1];
       for (const auto &other : values)
-        if (other.name == v.name) error->all(FLERR, "fix flow/control: value {} defined twice", v.name);
+        if (other.name == v.name)
+          error->all(FLERR, "fix flow/control: value {} defined twice", v.name);
       v.a = parse_series(arg[iarg + 2]);
       v.b = -1;
       v.q = 0.0;
@@ -228,7 +240,9 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
         error->all(FLERR, "fix flow/control: steady {} {}: accepted abs, rel", s.name, mode);
       s.relative = (mode == "rel");
       s.tol = utils::numeric(FLERR, arg[iarg + 3], false, lmp);
-      if (s.tol < 0.0) error->all(FLERR, "fix flow/control: steady {} tolerance = {}: must be >= 0", s.name, s.tol);
+      if (s.tol < 0.0)
+        error->all(FLERR, "fix flow/control: steady {} tolerance = {}: must be >= 0", s.name,
+                   s.tol);
       pending.push_back(s);
       iarg += 4;
     } else if (kw == "production") {
@@ -257,7 +271,8 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
       need(iarg, 1, "checkpoint");
       checkpoint_every = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
       if (checkpoint_every < 0.0)
-        error->all(FLERR, "fix flow/control: checkpoint = {}: must be >= 0 (0: none)", checkpoint_every);
+        error->all(FLERR, "fix flow/control: checkpoint = {}: must be >= 0 (0: none)",
+                   checkpoint_every);
       iarg += 2;
     } else if (kw == "label") {
       need(iarg, 1, "label");
@@ -266,7 +281,8 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
     } else if (kw == "window") {
       need(iarg, 1, "window");
       window_c = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
-      if (window_c < 1.0) error->all(FLERR, "fix flow/control: window = {}: must be >= 1", window_c);
+      if (window_c < 1.0)
+        error->all(FLERR, "fix flow/control: window = {}: must be >= 1", window_c);
       iarg += 2;
     } else if (kw == "errors") {
       need(iarg, 1, "errors");
@@ -303,25 +319,31 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
       a.name = arg[iarg + 2];
       const std::string op = arg[iarg + 3];
       if (a.label == "steady" || a.label == "unsteady" || a.label == "none")
-        error->all(FLERR, "fix flow/control: abort {}: the label must not be steady, unsteady or none "
-                   "(outcomes of their own)", a.label);
-      if (op == "<") a.op = ABORT_LT;
-      else if (op == ">") a.op = ABORT_GT;
-      else if (op == "rising") a.op = ABORT_RISING;
-      else if (op == "falling") a.op = ABORT_FALLING;
+        error->all(FLERR,
+                   "fix flow/control: abort {}: the label must not be steady, unsteady or none "
+                   "(outcomes of their own)",
+                   a.label);
+      if (op == "<")
+        a.op = ABORT_LT;
+      else if (op == ">")
+        a.op = ABORT_GT;
+      else if (op == "rising")
+        a.op = ABORT_RISING;
+      else if (op == "falling")
+        a.op = ABORT_FALLING;
       else
         error->all(FLERR, "fix flow/control: abort {} {} {}: accepted <, >, rising, falling",
                    a.label, a.name, op);
       a.x = utils::numeric(FLERR, arg[iarg + 4], false, lmp);
       if ((a.op == ABORT_RISING || a.op == ABORT_FALLING) && a.x < 0.0)
-        error->all(FLERR, "fix flow/control: abort {} {} {} {}: the tolerance must be >= 0", a.label,
-                   a.name, op, a.x);
+        error->all(FLERR, "fix flow/control: abort {} {} {} {}: the tolerance must be >= 0",
+                   a.label, a.name, op, a.x);
       a.relmax = 0;
       iarg += 5;
       if (iarg < narg && strcmp(arg[iarg], "max") == 0) {
         if (a.op != ABORT_LT && a.op != ABORT_GT)
-          error->all(FLERR, "fix flow/control: abort {} {} {}: max applies to < and > only", a.label,
-                     a.name, op);
+          error->all(FLERR, "fix flow/control: abort {} {} {}: max applies to < and > only",
+                     a.label, a.name, op);
         a.relmax = 1;
         ++iarg;
       }
@@ -337,18 +359,21 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
         error->all(FLERR, "fix flow/control: steady_test halves {}: an even number of blocks >= 4",
                    steady_blocks);
       if (steady_trend && steady_blocks < 4)
-        error->all(FLERR, "fix flow/control: steady_test trend {}: 4 blocks or more", steady_blocks);
+        error->all(FLERR, "fix flow/control: steady_test trend {}: 4 blocks or more",
+                   steady_blocks);
       iarg += 3;
     } else if (kw == "after_abort") {
       need(iarg, 1, "after_abort");
       after_abort = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
       if (after_abort < 0.0)
-        error->all(FLERR, "fix flow/control: after_abort = {}: must be >= 0 (0: none)", after_abort);
+        error->all(FLERR, "fix flow/control: after_abort = {}: must be >= 0 (0: none)",
+                   after_abort);
       iarg += 2;
     } else if (kw == "scan") {
       need(iarg, 1, "scan");
       max_scan = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
-      if (max_scan < 0.0) error->all(FLERR, "fix flow/control: scan = {}: must be >= 0 (0: none)", max_scan);
+      if (max_scan < 0.0)
+        error->all(FLERR, "fix flow/control: scan = {}: must be >= 0 (0: none)", max_scan);
       iarg += 2;
     } else if (kw == "outcome") {
       need(iarg, 1, "outcome");
@@ -362,17 +387,21 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
   }
 
   if (sample_every == 0 || block_steps == 0 || progress_name.empty() || values.empty())
-    error->all(FLERR, "fix flow/control: sample, block, progress and at least one value are required");
+    error->all(FLERR,
+               "fix flow/control: sample, block, progress and at least one value are required");
   if (block_steps % sample_every)
     error->all(FLERR, "fix flow/control: block = {} steps must be a multiple of sample = {}",
                block_steps, sample_every);
   for (const auto &s : pending) steadies.push_back({value_index(s.name), s.relative, s.tol});
-  for (const auto &a : pending_aborts) aborts.push_back({a.label, value_index(a.name), a.op, a.x, a.relmax});
+  for (const auto &a : pending_aborts)
+    aborts.push_back({a.label, value_index(a.name), a.op, a.x, a.relmax});
   bool level_abort = false;    // < or >: the conditions checked in the scan
   for (const auto &a : aborts) level_abort = level_abort || a.op == ABORT_LT || a.op == ABORT_GT;
   if (max_scan > 0.0 && !level_abort)
-    error->all(FLERR, "fix flow/control: scan {} needs an abort condition (< or >) to end it before "
-               "its maximum", max_scan);
+    error->all(FLERR,
+               "fix flow/control: scan {} needs an abort condition (< or >) to end it before "
+               "its maximum",
+               max_scan);
   if (!target_name.empty() && target_err > 0.0) target_value = value_index(target_name);
 
   nevery = 1;
@@ -432,8 +461,10 @@ void FixFlowControl::init()
     error->all(FLERR, "fix flow/control: progress variable {} does not exist or is not equal-style",
                progress_name);
   if (next_sample <= update->ntimestep)
-    error->all(FLERR, "fix flow/control: the next sample (step {}) is not after step {}: the "
-               "state does not belong to this run", next_sample, update->ntimestep);
+    error->all(FLERR,
+               "fix flow/control: the next sample (step {}) is not after step {}: the "
+               "state does not belong to this run",
+               next_sample, update->ntimestep);
   // computes the variables use must be current at the sampling steps
   modify->addstep_compute_all(next_sample);
 }
@@ -450,7 +481,8 @@ void FixFlowControl::setup(int)
   wall_mark = platform::walltime();
   halted = false;
   if (stage == DONE && comm->me == 0)
-    error->warning(FLERR, "fix flow/control: the production is complete; this run adds nothing to it");
+    error->warning(FLERR,
+                   "fix flow/control: the production is complete; this run adds nothing to it");
 }
 
 double FixFlowControl::progress() const
@@ -544,7 +576,8 @@ FixFlowControl::Estimate FixFlowControl::estimate(int k) const
   const double A = total_sum[v.a] / total_samples;
   const double B = v.b >= 0 ? total_sum[v.b] / total_samples : 1.0;
   if (v.b >= 0 && ((B <= 0.0 && v.q != std::floor(v.q)) || (B == 0.0 && v.q < 0))) {
-    e.why = fmt::format("the production mean of {} is {}: {} is not defined", series[v.b], B, v.name);
+    e.why =
+        fmt::format("the production mean of {} is {}: {} is not defined", series[v.b], B, v.name);
     return e;
   }
   e.mean = v.b >= 0 ? A * std::pow(B, v.q) : A;
@@ -559,7 +592,8 @@ FixFlowControl::Estimate FixFlowControl::estimate(int k) const
   std::vector<double> u(N);
   const double ca = v.b >= 0 ? std::pow(B, v.q) : 1.0;
   const double cb = v.b >= 0 ? v.q * A * std::pow(B, v.q - 1.0) : 0.0;
-  for (int i = 0; i < N; ++i) u[i] = ca * bins[i * ns + v.a] + (v.b >= 0 ? cb * bins[i * ns + v.b] : 0.0);
+  for (int i = 0; i < N; ++i)
+    u[i] = ca * bins[i * ns + v.a] + (v.b >= 0 ? cb * bins[i * ns + v.b] : 0.0);
   const auto sokal = FlowStatistics::autocorrelation_window(u, window_c);
   const auto blocking = FlowStatistics::automated_blocking(u);
   e.err_autocorr = sokal.err;
@@ -734,7 +768,8 @@ int FixFlowControl::check_aborts(const std::vector<double> &row, bool trends)
       double change, noise, mean;
       if (!window_change(a.value, change, noise, mean)) continue;
       const double threshold = a.x * std::fabs(mean) + noise;
-      if ((a.op == ABORT_RISING && change > threshold) || (a.op == ABORT_FALLING && -change > threshold)) {
+      if ((a.op == ABORT_RISING && change > threshold) ||
+          (a.op == ABORT_FALLING && -change > threshold)) {
         abort_value = change;
         abort_threshold = threshold;
         return static_cast<int>(j);
@@ -757,12 +792,15 @@ void FixFlowControl::fire_abort(int j)
   if (a.op == ABORT_LT || a.op == ABORT_GT)
     how = fmt::format("{} = {:.4g} {} {:.4g}", name, abort_value, a.op == ABORT_LT ? "<" : ">",
                       abort_threshold) +
-        (a.relmax ? fmt::format(" ({:g} x its largest block value {:.4g})", a.x, value_max[a.value]) : "");
+        (a.relmax ? fmt::format(" ({:g} x its largest block value {:.4g})", a.x, value_max[a.value])
+                  : "");
   else
     how = fmt::format("{} {} by {:.4g} over the last two blocks (> {:.4g})", name,
-                      a.op == ABORT_RISING ? "rose" : "fell", std::fabs(abort_value), abort_threshold);
-  utils::logmesg(lmp, fmt::format("flow/control: abort {} in the {} after {} {:.4g}: {}\n", a.label,
-                                  stage_text(), progress_label, progress() - stage_start, how));
+                      a.op == ABORT_RISING ? "rose" : "fell", std::fabs(abort_value),
+                      abort_threshold);
+  utils::logmesg(lmp,
+                 fmt::format("flow/control: abort {} in the {} after {} {:.4g}: {}\n", a.label,
+                             stage_text(), progress_label, progress() - stage_start, how));
 }
 
 // the condition as text: "stopped: kinetic_energy < 0.001 max"
@@ -815,7 +853,8 @@ std::string FixFlowControl::stage_text() const
 void FixFlowControl::end_block()
 {
   std::vector<double> row(values.size());
-  for (size_t k = 0; k < values.size(); ++k) row[k] = block_value(values[k], block_sum, block_samples);
+  for (size_t k = 0; k < values.size(); ++k)
+    row[k] = block_value(values[k], block_sum, block_samples);
   if (stage == SCAN)
     ++scan_blocks;    // the scan's blocks are not the production's
   else
@@ -825,7 +864,9 @@ void FixFlowControl::end_block()
   block_samples = 0;
 
   const double now = platform::walltime();
-  (stage == TRANSIENT ? wall_transient : stage == SCAN ? wall_scan : wall_production) += now - wall_mark;
+  (stage == TRANSIENT  ? wall_transient
+       : stage == SCAN ? wall_scan
+                       : wall_production) += now - wall_mark;
   wall_mark = now;
 
   // aborts: in the transient, in a production that does not follow one, in the scan
@@ -850,8 +891,10 @@ void FixFlowControl::end_block()
         outcome_code = steady ? OUTCOME_STEADY : OUTCOME_UNSTEADY;
         set_string(outcome_var, outcome_text());
         if (!steady && comm->me == 0)
-          error->warning(FLERR, "fix flow/control: no steady state after a transient of {} {}; the "
-                         "production starts anyway", p - stage_start, progress_label);
+          error->warning(FLERR,
+                         "fix flow/control: no steady state after a transient of {} {}; the "
+                         "production starts anyway",
+                         p - stage_start, progress_label);
         note = steady ? "steady" : "no steady state";
       }
       if (fired >= 0 && !(after_abort > 0.0)) {
@@ -897,12 +940,15 @@ void FixFlowControl::end_block()
       scan_stop_code = RULE_MAX;
       ended = true;
       if (comm->me == 0)
-        error->warning(FLERR, "fix flow/control: the scan reached its maximum {} {} without an abort "
-                       "condition holding", max_scan, progress_label);
+        error->warning(FLERR,
+                       "fix flow/control: the scan reached its maximum {} {} without an abort "
+                       "condition holding",
+                       max_scan, progress_label);
     }
     if (ended) {
       scan_length = p - stage_start;
-      note = "stop: " + (scan_stop_code == RULE_ABORT ? rule_text(RULE_ABORT, "") : "max_scan_" + progress_label);
+      note = "stop: " +
+          (scan_stop_code == RULE_ABORT ? rule_text(RULE_ABORT, "") : "max_scan_" + progress_label);
       next = DONE;
       event = "done";
     }
@@ -924,7 +970,8 @@ void FixFlowControl::end_block()
     if (stage == SCAN) scan_blocks = 0;
   }
   if (event == "done") finish();
-  if (event.empty() && checkpoint_every > 0.0 && p - last_checkpoint >= checkpoint_every * (1.0 - 1e-9))
+  if (event.empty() && checkpoint_every > 0.0 &&
+      p - last_checkpoint >= checkpoint_every * (1.0 - 1e-9))
     event = "checkpoint";
   if (!event.empty() && event != "done") last_checkpoint = p;
   if (!event.empty()) halt(event);
@@ -963,7 +1010,8 @@ void FixFlowControl::update_eta()
   if (stage == TRANSIENT) {
     // at least the blocks the steady-state test still needs, then the minimum production
     const double per_block = (p - stage_start) / std::max<size_t>(1, history.size());
-    left = std::max(0.0, steady_blocks - static_cast<double>(history.size())) * per_block + min_production;
+    left = std::max(0.0, steady_blocks - static_cast<double>(history.size())) * per_block +
+        min_production;
   } else if (stage == PRODUCTION && abort_fired >= 0) {
     left = std::max(0.0, after_abort - in_stage);
   } else if (stage == PRODUCTION) {
@@ -1000,8 +1048,8 @@ void FixFlowControl::print_block(const std::string &note)
     if (std::find(shown.begin(), shown.end(), a.value) == shown.end()) shown.push_back(a.value);
   std::string line;
   if (stage == TRANSIENT) {
-    line = fmt::format("flow/control: transient block {}, {} {:.3g} (max {:.3g})", nb, progress_label,
-                       p, max_transient);
+    line = fmt::format("flow/control: transient block {}, {} {:.3g} (max {:.3g})", nb,
+                       progress_label, p, max_transient);
     for (int k : shown) line += fmt::format("  {} = {:.4g}", values[k].name, last_row[k]);
     line += fmt::format("  steady = {}", steady_now() ? 1 : 0);
   } else if (stage == SCAN) {
@@ -1080,7 +1128,8 @@ int FixFlowControl::modify_param(int narg, char **arg)
 {
   if (strcmp(arg[0], "summary") != 0) return 0;
   if (narg < 2)
-    error->all(FLERR, "fix_modify {} summary: usage: fix_modify {} summary FILE [record ITEM ...]", id, id);
+    error->all(FLERR, "fix_modify {} summary: usage: fix_modify {} summary FILE [record ITEM ...]",
+               id, id);
   std::vector<std::string> extra;
   if (narg > 2) {
     if (strcmp(arg[2], "record") != 0)
@@ -1089,8 +1138,10 @@ int FixFlowControl::modify_param(int narg, char **arg)
     for (int i = 3; i < narg; ++i) extra.emplace_back(arg[i]);
   }
   if (stage != DONE)
-    error->all(FLERR, "fix_modify {} summary: the stages are not done (stage {}): write the summary "
-               "after the event done", id, stage_text());
+    error->all(FLERR,
+               "fix_modify {} summary: the stages are not done (stage {}): write the summary "
+               "after the event done",
+               id, stage_text());
   write_json(arg[1], extra);
   return narg;
 }
@@ -1128,27 +1179,30 @@ void FixFlowControl::print_summary()
   std::vector<Estimate> est;
   for (size_t k = 0; k < values.size(); ++k) est.push_back(estimate(static_cast<int>(k)));
   if (comm->me != 0) return;
-  std::string screen = fmt::format("\n==================== flow/control summary ====================\n"
-                                   " production {} = {:.4g} in {} blocks; stop rule: {}\n",
-                                   progress_label, production_length, history.size(),
-                                   rule_text(stop_code, progress_label));
+  std::string screen = fmt::format(
+      "\n==================== flow/control summary ====================\n"
+      " production {} = {:.4g} in {} blocks; stop rule: {}\n",
+      progress_label, production_length, history.size(), rule_text(stop_code, progress_label));
   for (size_t k = 0; k < values.size(); ++k)
     screen += fmt::format(" {:<12} = {:.6g} +/- {}\n", values[k].name, est[k].mean,
-                          std::isfinite(est[k].err) ? fmt::format("{:.3g}", est[k].err) : "n/a (" + est[k].why + ")");
-  screen += fmt::format(" transient {} = {:.4g} (steady state {})\n", progress_label, time_to_steady,
-                        steady_found ? "detected" : "NOT detected");
+                          std::isfinite(est[k].err) ? fmt::format("{:.3g}", est[k].err)
+                                                    : "n/a (" + est[k].why + ")");
+  screen += fmt::format(" transient {} = {:.4g} (steady state {})\n", progress_label,
+                        time_to_steady, steady_found ? "detected" : "NOT detected");
   if (!aborts.empty() || outcome_code != OUTCOME_NONE)
-    screen += fmt::format(" outcome: {}{}\n", outcome_text(),
-                          abort_fired >= 0 ? fmt::format(" (abort {} in the {})", abort_text(abort_fired),
-                                                         abort_stage == SCAN ? "scan"
-                                                         : abort_stage == PRODUCTION ? "production"
-                                                                                     : "transient")
-                                           : std::string());
+    screen +=
+        fmt::format(" outcome: {}{}\n", outcome_text(),
+                    abort_fired >= 0 ? fmt::format(" (abort {} in the {})", abort_text(abort_fired),
+                                                   abort_stage == SCAN             ? "scan"
+                                                       : abort_stage == PRODUCTION ? "production"
+                                                                                   : "transient")
+                                     : std::string());
   if (max_scan > 0.0)
     screen += std::isfinite(scan_length)
-        ? fmt::format(" scan {} = {:.4g} in {} blocks; stop rule: {}\n", progress_label, scan_length,
-                      scan_blocks,
-                      scan_stop_code == RULE_ABORT ? rule_text(RULE_ABORT, "") : "max_scan_" + progress_label)
+        ? fmt::format(" scan {} = {:.4g} in {} blocks; stop rule: {}\n", progress_label,
+                      scan_length, scan_blocks,
+                      scan_stop_code == RULE_ABORT ? rule_text(RULE_ABORT, "")
+                                                   : "max_scan_" + progress_label)
         : std::string(" scan: not run (it follows a steady production not ended by an abort)\n");
   screen += "==============================================================\n";
   utils::logmesg(lmp, screen);
@@ -1156,23 +1210,26 @@ void FixFlowControl::print_summary()
 
 // the entries of the summary, in order, as (key, JSON text); the records of
 // the fix command, then `extra`; a key twice is an error
-std::vector<std::pair<std::string, std::string>> FixFlowControl::summary_items(
-    const std::vector<std::string> &extra) const
+std::vector<std::pair<std::string, std::string>>
+FixFlowControl::summary_items(const std::vector<std::string> &extra) const
 {
   std::vector<Estimate> est;
   for (size_t k = 0; k < values.size(); ++k) est.push_back(estimate(static_cast<int>(k)));
   const double p = production_length;
   const size_t nb = history.size();
   const double step_progress = total_samples > 0 && std::isfinite(p)
-      ? p / (static_cast<double>(total_samples) * sample_every) : NaN;
+      ? p / (static_cast<double>(total_samples) * sample_every)
+      : NaN;
   const char *stage_names[] = {"transient", "production", "done", "scan"};
 
   std::vector<std::pair<std::string, std::string>> items;
   auto add = [&](const std::string &key, const std::string &json) {
     for (const auto &it : items)
       if (it.first == key)
-        error->all(FLERR, "fix flow/control: the summary has the key {} twice (a record, value or label "
-                   "named like an entry of the fix's own?)", key);
+        error->all(FLERR,
+                   "fix flow/control: the summary has the key {} twice (a record, value or label "
+                   "named like an entry of the fix's own?)",
+                   key);
     items.emplace_back(key, json);
   };
   for (size_t k = 0; k < values.size(); ++k) {
@@ -1194,17 +1251,19 @@ std::vector<std::pair<std::string, std::string>> FixFlowControl::summary_items(
     add(v.name + "_block_err", json_number(std::sqrt(var)));
   }
   add("error_method",
-      json_string(error_method == ERR_AUTOCORR
-                      ? fmt::format("integrated autocorrelation time, Sokal window c = {:g}", window_c)
-                      : error_method == ERR_BLOCKING
-                      ? std::string("automated blocking (Jonsson 2018)")
-                      : fmt::format("the larger of: integrated autocorrelation time (Sokal window "
-                                    "c = {:g}), automated blocking (Jonsson 2018)",
-                                    window_c)));
+      json_string(
+          error_method == ERR_AUTOCORR
+              ? fmt::format("integrated autocorrelation time, Sokal window c = {:g}", window_c)
+              : error_method == ERR_BLOCKING
+              ? std::string("automated blocking (Jonsson 2018)")
+              : fmt::format("the larger of: integrated autocorrelation time (Sokal window "
+                            "c = {:g}), automated blocking (Jonsson 2018)",
+                            window_c)));
   add(progress_label, json_number(p));
   add("blocks", json_number(static_cast<double>(nb)));
   add("block_" + progress_label, json_number(nb > 0 ? p / nb : NaN));
-  add("stop_rule", stop_code == RULE_NONE ? "null" : json_string(rule_text(stop_code, progress_label)));
+  add("stop_rule",
+      stop_code == RULE_NONE ? "null" : json_string(rule_text(stop_code, progress_label)));
   add("min_" + progress_label, json_number(min_production));
   add("max_" + progress_label, json_number(max_production));
   add("target_err", target_value >= 0 ? json_number(target_err) : "null");
@@ -1230,9 +1289,10 @@ std::vector<std::pair<std::string, std::string>> FixFlowControl::summary_items(
     add("scan_" + progress_label, json_number(scan_length));
     add("max_scan_" + progress_label, json_number(max_scan));
     add("scan_blocks", json_number(scan_blocks));
-    add("scan_stop_rule", scan_stop_code == RULE_ABORT ? json_string(rule_text(RULE_ABORT, ""))
-                          : scan_stop_code == RULE_MAX ? json_string("max_scan_" + progress_label)
-                                                       : "null");
+    add("scan_stop_rule",
+        scan_stop_code == RULE_ABORT     ? json_string(rule_text(RULE_ABORT, ""))
+            : scan_stop_code == RULE_MAX ? json_string("max_scan_" + progress_label)
+                                         : "null");
   }
   add("steps", json_number(static_cast<double>(update->ntimestep)));
   add("production_steps", json_number(static_cast<double>(total_samples) * sample_every));
@@ -1263,7 +1323,8 @@ void FixFlowControl::write_json(const std::string &file, const std::vector<std::
   if (comm->me != 0) return;
   std::string out = "{\n";
   for (size_t k = 0; k < items.size(); ++k)
-    out += "  " + json_string(items[k].first) + ": " + items[k].second + (k + 1 < items.size() ? ",\n" : "\n");
+    out += "  " + json_string(items[k].first) + ": " + items[k].second +
+        (k + 1 < items.size() ? ",\n" : "\n");
   out += "}\n";
   const std::string tmp = file + ".tmp";
   FILE *fp = fopen(tmp.c_str(), "w");
@@ -1271,7 +1332,8 @@ void FixFlowControl::write_json(const std::string &file, const std::vector<std::
   fputs(out.c_str(), fp);
   fclose(fp);
   if (rename(tmp.c_str(), file.c_str()) != 0)
-    error->one(FLERR, "fix flow/control: cannot rename {} to {}: {}", tmp, file, utils::getsyserror());
+    error->one(FLERR, "fix flow/control: cannot rename {} to {}: {}", tmp, file,
+               utils::getsyserror());
 }
 
 // the production's bins (one line per bin, one column per sampled variable),
@@ -1279,9 +1341,11 @@ void FixFlowControl::write_json(const std::string &file, const std::vector<std::
 void FixFlowControl::write_series()
 {
   FILE *fp = fopen(series_file.c_str(), "w");
-  if (!fp) error->one(FLERR, "fix flow/control: cannot write {}: {}", series_file, utils::getsyserror());
+  if (!fp)
+    error->one(FLERR, "fix flow/control: cannot write {}: {}", series_file, utils::getsyserror());
   fmt::print(fp, "# fix flow/control {}: production bins of {} samples ({} steps each)\n# {}\n", id,
-             bin_size, static_cast<bigint>(bin_size) * sample_every, utils::join_words(series, " "));
+             bin_size, static_cast<bigint>(bin_size) * sample_every,
+             utils::join_words(series, " "));
   const size_t ns = series.size();
   for (int i = 0; i < nbins; ++i) {
     std::string line;
@@ -1356,15 +1420,18 @@ void FixFlowControl::restart(char *buf)
 {
   auto *d = reinterpret_cast<double *>(buf);
   size_t i = 0;
-  auto next = [&]() { return d[i++]; };
+  auto next = [&]() {
+    return d[i++];
+  };
   const int version = static_cast<int>(next());
   if (version != RESTART_VERSION && version != 2)
     error->all(FLERR, "fix flow/control: the restart file holds a state of another version");
   const auto ns = static_cast<size_t>(next()), nv = static_cast<size_t>(next());
   if (ns != series.size() || nv != values.size())
-    error->all(FLERR, "fix flow/control: the restart file's state has {} variables and {} values, "
-               "this fix {} and {}: define the fix as in the run that wrote it", ns, nv,
-               series.size(), values.size());
+    error->all(FLERR,
+               "fix flow/control: the restart file's state has {} variables and {} values, "
+               "this fix {} and {}: define the fix as in the run that wrote it",
+               ns, nv, series.size(), values.size());
   stage = static_cast<int>(next());
   started = static_cast<int>(next());
   origin = static_cast<bigint>(next());
@@ -1405,8 +1472,10 @@ void FixFlowControl::restart(char *buf)
     scan_blocks = static_cast<int>(next());
     scan_stop_code = static_cast<int>(next());
     wall_scan = next();
-    if (abort_fired >= static_cast<int>(aborts.size()) || outcome_code >= static_cast<int>(aborts.size()))
-      error->all(FLERR, "fix flow/control: the restart file's state ended on abort condition {}, this "
+    if (abort_fired >= static_cast<int>(aborts.size()) ||
+        outcome_code >= static_cast<int>(aborts.size()))
+      error->all(FLERR,
+                 "fix flow/control: the restart file's state ended on abort condition {}, this "
                  "fix has {}: define the fix as in the run that wrote it",
                  std::max(abort_fired, outcome_code) + 1, aborts.size());
   } else if (stage != TRANSIENT) {    // a version-2 state: the steady state was found or not
@@ -1429,8 +1498,10 @@ void FixFlowControl::restart(char *buf)
       double a, b;
       const bool same = (parse_number(old, a) && parse_number(cur, b)) ? a == b : old == cur;
       if (!same)
-        error->all(FLERR, "fix flow/control: the restart file was written with {} = {}, this run "
-                   "has {} = {}: pass the same value to continue it", key, old, key, cur);
+        error->all(FLERR,
+                   "fix flow/control: the restart file was written with {} = {}, this run "
+                   "has {} = {}: pass the same value to continue it",
+                   key, old, key, cur);
     }
   }
   set_string(stage_var, stage_text());

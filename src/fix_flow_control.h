@@ -51,7 +51,7 @@ class FixFlowControl : public Fix {
   struct Estimate {
     double mean, err, tau, neff;
     double err_autocorr, err_blocking;    // the two estimators (err is one of them, or the larger)
-    std::string why;    // non-empty: err is not available, and why
+    std::string why;                      // non-empty: err is not available, and why
   };
 
  private:
@@ -107,32 +107,32 @@ class FixFlowControl : public Fix {
 
   // state (in restart files)
   int stage;
-  int started;                   // the first run has set stage_start
-  bigint origin;                 // step the sampling started from
+  int started;      // the first run has set stage_start
+  bigint origin;    // step the sampling started from
   bigint next_sample;
-  int block_samples;             // samples in the current block
-  std::vector<double> block_sum;   // per series, over the current block
+  int block_samples;                           // samples in the current block
+  std::vector<double> block_sum;               // per series, over the current block
   std::vector<std::vector<double>> history;    // value means of the blocks of this stage
-  double stage_start;            // progress at the start of the stage
+  double stage_start;                          // progress at the start of the stage
   double time_to_steady;
   int steady_found;
   double last_checkpoint;
   std::vector<double> total_sum;    // per series, over the production
   bigint total_samples;
-  std::vector<double> bins;         // production bins, series-major within a bin
+  std::vector<double> bins;    // production bins, series-major within a bin
   int bin_size, bin_fill, nbins;
   std::vector<double> bin_acc;
   double wall_transient, wall_production;    // wall seconds spent in each stage
   double progress_transient_done;
-  int stop_code;                    // RULE_* of the production
+  int stop_code;                             // RULE_* of the production
   std::vector<std::string> record_values;    // as recorded at creation (restart check)
   std::vector<double> value_max;    // per value, the largest block value so far (NaN: none yet)
   std::vector<double> last_row;     // the values of the last block
   int abort_fired, abort_stage;     // index of the abort condition that held (-1: none), its stage
   double abort_value, abort_threshold;
-  int outcome_code;                 // OUTCOME_* or the index of an abort
-  double production_length;         // progress of the production, once it has ended (NaN before)
-  double scan_length;               // progress of the scan, once it has ended (NaN before)
+  int outcome_code;            // OUTCOME_* or the index of an abort
+  double production_length;    // progress of the production, once it has ended (NaN before)
+  double scan_length;          // progress of the scan, once it has ended (NaN before)
   int scan_blocks, scan_stop_code;
   double wall_scan;
 
@@ -163,7 +163,8 @@ class FixFlowControl : public Fix {
   void update_eta();
   void finish();
   void print_summary();
-  std::vector<std::pair<std::string, std::string>> summary_items(const std::vector<std::string> &) const;
+  std::vector<std::pair<std::string, std::string>>
+  summary_items(const std::vector<std::string> &) const;
   void write_json(const std::string &, const std::vector<std::string> &);
   void write_series();
   std::string record_text(const std::string &) const;

@@ -16,8 +16,8 @@ namespace LAMMPS_NS {
 namespace FlowStatistics {
 
   struct MeanError {
-    double err;     // standard error of the mean (NaN: not available)
-    double tau;     // integrated autocorrelation time in samples (err^2 = var tau / n)
+    double err;         // standard error of the mean (NaN: not available)
+    double tau;         // integrated autocorrelation time in samples (err^2 = var tau / n)
     std::string why;    // set when err is NaN
   };
 
