@@ -37,7 +37,11 @@ POINTS = {"I0.1_eta10": ({"I": 0.1, "eta": 10}, "I0.1_eta0"),
           "I0.01_eta30": ({"I": 0.01, "eta": 30}, "I0.1_eta30")}
 
 
-def compare(gas: dict, cont: dict) -> dict:
+def compare(gas: dict, cont: dict, source: dict) -> dict:
+    """The two starts of a point: mu*, nu, Z within their combined errors
+    (n/a where a run has no error), and the cost in steps, which the
+    machine's load does not change (the continued run's step counter starts
+    at its source's last step)."""
     row = {}
     for q in ("mu_star", "nu", "Z"):
         a, b = gas[q], cont[q]
@@ -50,13 +54,19 @@ def compare(gas: dict, cont: dict) -> dict:
     row["transient_strain_saved"] = gas["time_to_steady"] - cont["time_to_steady"]
     row["wall_saved"] = gas["wall_total"] - cont["wall_total"]
     row["wall_saved_fraction"] = row["wall_saved"] / gas["wall_total"]
-    row["agree"] = all(abs(row[q]["diff_over_err"]) <= 2 for q in ("mu_star", "nu"))
+    per_strain = 1.0 / (gas["I"] * gas["timestep"])
+    row["steps"] = {"gas": gas["steps"], "continued": cont["steps"] - source["steps"],
+                    "gas_closing": gas["steps"] - (gas["time_to_steady"] + gas["strain"]) * per_strain}
+    row["steps_saved_fraction"] = 1.0 - row["steps"]["continued"] / row["steps"]["gas"]
+    decided = [q for q in ("mu_star", "nu") if math.isfinite(row[q]["diff_over_err"])]
+    row["undecided"] = [q for q in ("mu_star", "nu") if q not in decided]
+    row["agree"] = all(abs(row[q]["diff_over_err"]) <= 2 for q in decided)
     return row
 
 
 def markdown(res: dict) -> str:
     lines = ["| point | from | μ* gas | μ* continued | Δ/σ | ν gas | ν continued | Δ/σ | "
-             "transient strain gas → continued | wall s gas → continued | saved |",
+             "transient strain gas → continued | steps gas → continued (saved) | wall s gas → continued |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for key, r in res["points"].items():
         m, n = r["mu_star"], r["nu"]
@@ -65,8 +75,9 @@ def markdown(res: dict) -> str:
             f"| {key} | {r['from']} | {f(m['gas'], m['gas_err'])} | {f(m['continued'], m['continued_err'])} | "
             f"{m['diff_over_err']:+.2f} | {f(n['gas'], n['gas_err'])} | {f(n['continued'], n['continued_err'])} | "
             f"{n['diff_over_err']:+.2f} | {r['time_to_steady']['gas']:.1f} → {r['time_to_steady']['continued']:.1f} | "
-            f"{r['wall_total']['gas']:.0f} → {r['wall_total']['continued']:.0f} | "
-            f"{100 * r['wall_saved_fraction']:.0f} % |")
+            f"{r['steps']['gas'] / 1e6:.2f}M → {r['steps']['continued'] / 1e6:.2f}M "
+            f"({100 * r['steps_saved_fraction']:+.0f} %) | "
+            f"{r['wall_total']['gas']:.0f} → {r['wall_total']['continued']:.0f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -102,15 +113,17 @@ def main(argv=None) -> int:
         cont_f = {k: pool.submit(continued, k) for k in POINTS}
         res = {"params": BASE, "points": {}}
         for key in POINTS:
-            r = compare(gas_f[key].result(), cont_f[key].result())
+            r = compare(gas_f[key].result(), cont_f[key].result(), src_f[POINTS[key][1]].result())
             r["from"] = POINTS[key][1]
             res["points"][key] = r
     res["all_agree"] = all(r["agree"] for r in res["points"].values())
     (out / "continuation.json").write_text(json.dumps(res, indent=1) + "\n")
     (out / "continuation.md").write_text(markdown(res))
     print(markdown(res))
+    und = {k: r["undecided"] for k, r in res["points"].items() if r["undecided"]}
     print(f"continuation: steady states {'agree' if res['all_agree'] else 'DO NOT all agree'} "
-          f"(|Δ| <= 2 combined errors in mu* and nu); {out / 'continuation.json'}")
+          f"(|Δ| <= 2 combined errors in mu* and nu where both runs have an error"
+          + (f"; no error to decide: {und}" if und else "") + f"); {out / 'continuation.json'}")
     return 0 if res["all_agree"] else 1
 
 
