@@ -67,6 +67,22 @@ def test_constitutive_fits_per_eta():
     assert len(fig7) == 12 and fig7[0]["eta"] == 0 and fig7[0]["I"] == 0.01
 
 
+def test_constitutive_fits_with_a_null_error():
+    """A point whose error is null (NaN after io) counts with the largest
+    error of the others: neither NaN fits (as before: nu_max = nan in the
+    reduced campaign) nor a point of weight 1e12 (the old `or 1e-6`)."""
+    runs = [{"eta": 0, "I": I, "mu_star": 0.3 + I, "mu_star_err": 0.01,
+             "nu": 0.8 - 0.3 * I, "nu_err": 0.001} for I in (0.01, 0.05, 0.1, 0.2)]
+    runs.append({"eta": 0, "I": 0.3, "mu_star": 0.6 + 0.05, "mu_star_err": None,
+                 "nu": 0.71 + 0.01, "nu_err": float("nan")})
+    f = rheology.constitutive_fits(runs)["0"]
+    assert np.isfinite(f["nu_max"]) and np.isfinite(f["nu_max_err"])
+    # weighted as the others, the outlier pulls the slope by a fraction of
+    # its offset; with a weight of 1e12 it would sit exactly on the line
+    assert 0.3 + 0.3 < f["mu_min"] + f["b"] * 0.3 < 0.65 - 0.01
+    assert f["a"] < 0.3
+
+
 # ------------------------------------------------------------ a real shear run
 
 def test_time_series_agree_with_the_deck(shear_run):

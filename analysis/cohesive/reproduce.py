@@ -402,6 +402,10 @@ def fig4(walls_dir: Path, biperiodic_dir: Path, path: Path) -> dict:
     return out
 
 
+def _have_dumps(*run_dirs: Path) -> bool:
+    return all((d / "dump.atoms.lammpstrj").is_file() for d in run_dirs)
+
+
 def chute_comparison(camp, groups: dict, shear: list[dict], out: Path) -> dict | None:
     from . import chute
     rows = groups.get("chute", [])
@@ -460,15 +464,29 @@ def reproduce(campaign: str | Path, results: str | Path | None = None,
     if groups.get("frictionless"):
         fig15(shear, groups["frictionless"], out / "fig15_frictionless.png")
         figures.append("fig15_frictionless.png")
+    # fig. 4 and 10 read profiles from the atom dumps, which are not
+    # committed: without them, their numbers (and PNGs) of the last drawing
+    # that had them are kept, from figures/reproduction.json
+    previous = out / "reproduction.json"
+    previous = json.loads(previous.read_text()) if previous.is_file() else {}
     result_fig4 = None
     if groups.get("walls"):
         w = groups["walls"][0]
         b = _at(shear, _f(w, "eta"), _f(w, "I"))
-        if b:
+        if b and _have_dumps(camp.results / w["run_dir"], camp.results / b[0]["run_dir"]):
             result_fig4 = fig4(camp.results / w["run_dir"], camp.results / b[0]["run_dir"],
                                out / "fig4_walls_profiles.png")
             figures.append("fig4_walls_profiles.png")
-    chute_cmp = chute_comparison(camp, groups, shear, out)
+        elif b and previous.get("fig4"):
+            result_fig4 = previous["fig4"]
+            figures.append("fig4_walls_profiles.png")
+            print("cohesive figures: fig. 4 kept from the last drawing (no atom dumps in results/)")
+    if _have_dumps(*(camp.results / r["run_dir"] for r in groups.get("chute", []))):
+        chute_cmp = chute_comparison(camp, groups, shear, out)
+    else:
+        chute_cmp = previous.get("chute_vs_shear")
+        if chute_cmp is not None:
+            print("cohesive figures: fig. 10 kept from the last drawing (no atom dumps in results/)")
     if chute_cmp is not None:
         figures.append("fig10_chute_vs_shear.png")
     checks = comparisons(groups, fits, chute_cmp)

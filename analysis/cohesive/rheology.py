@@ -167,6 +167,19 @@ def fit_linear(x: np.ndarray, y: np.ndarray, err: np.ndarray | None = None) -> d
             "c1_err": float(errs[1]), "chi2_dof": chi2, "points": int(len(x))}
 
 
+def _errors_or_largest(errors: list) -> np.ndarray | None:
+    """Fit weights' errors: a point without a finite positive error (null in
+    its summary: e.g. a correlation time the production cannot resolve)
+    gets the largest error of the others, so that it counts without
+    dominating the fit; None (unweighted) when no point has one."""
+    e = np.array([x if x is not None else np.nan for x in errors], float)
+    good = np.isfinite(e) & (e > 0)
+    if not good.any():
+        return None
+    e[~good] = e[good].max()
+    return e
+
+
 def constitutive_fits(summaries: list[dict], use_local_I: bool = False) -> dict:
     """mu*(I) = mu*_min + b I and nu(I) = nu_max - a I at each eta (Fig. 6).
 
@@ -184,8 +197,8 @@ def constitutive_fits(summaries: list[dict], use_local_I: bool = False) -> dict:
         I = np.array([r["I_local"] if use_local_I and "I_local" in r else r["I"] for r in runs])
         mu = np.array([r["mu_star"] for r in runs])
         nu = np.array([r["nu"] for r in runs])
-        mu_err = np.array([r.get("mu_star_err", 0.0) or 1e-6 for r in runs])
-        nu_err = np.array([r.get("nu_err", 0.0) or 1e-6 for r in runs])
+        mu_err = _errors_or_largest([r.get("mu_star_err") for r in runs])
+        nu_err = _errors_or_largest([r.get("nu_err") for r in runs])
         fm = fit_linear(I, mu, mu_err)
         fn = fit_linear(I, nu, nu_err)
         out[f"{eta:g}"] = {"eta": eta, "mu_min": fm["c0"], "mu_min_err": fm["c0_err"],
