@@ -43,7 +43,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 STATES = (0, 30, 70)
 QUANTITIES = ("mu_star", "nu")
-ESTIMATORS = ("err", "err_autocorr", "err_blocking", "block_err")
+ESTIMATORS = ("err", "err_autocorr", "err_blocking", "err_batch", "block_err")
 PARAMS = {"n": 800, "I": 0.1, "h0": 1e-5, "strain": 10, "target_err": 0, "frames": 1}
 
 
@@ -88,9 +88,9 @@ def run_shear(rdir: Path, variables: dict, lmp: str, deckdir: Path,
     return data
 
 
-def run_one(out: Path, eta: float, seed: int, lmp: str, deckdir: Path) -> dict:
+def run_one(out: Path, eta: float, seed: int, lmp: str, deckdir: Path, params: dict = PARAMS) -> dict:
     """One replica; its summary.json (run again only if missing)."""
-    return run_shear(out / f"eta{eta:g}" / f"seed{seed}", dict(PARAMS, eta=eta, seed=seed), lmp, deckdir,
+    return run_shear(out / f"eta{eta:g}" / f"seed{seed}", dict(params, eta=eta, seed=seed), lmp, deckdir,
                      keep=("summary.json", "series.txt"))
 
 
@@ -103,7 +103,7 @@ def rms_ratio(xs: list[float], sigmas: list[float]) -> float:
     return math.sqrt(n / (n - 1) * sum(((x - xbar) / s) ** 2 for x, s in zip(xs, sigmas)) / n)
 
 
-def analyse(runs: dict[float, list[dict]]) -> dict:
+def analyse(runs: dict[float, list[dict]], params: dict = PARAMS) -> dict:
     table = []
     for eta, summaries in runs.items():
         for q in QUANTITIES:
@@ -120,7 +120,7 @@ def analyse(runs: dict[float, list[dict]]) -> dict:
             row["tau_int_mean"] = (sum(s.get(f"{q}_tau_int") or 0.0 for s in summaries) / n)
             row["pass"] = bool(0.8 <= row["rms_err"] <= 1.25)
             table.append(row)
-    return {"params": PARAMS, "states": list(runs), "table": table,
+    return {"params": params, "states": list(runs), "table": table,
             "all_pass": all(r["pass"] for r in table)}
 
 
@@ -129,14 +129,19 @@ def analyse(runs: dict[float, list[dict]]) -> dict:
 # choose fix flow/control's default from the replicas (--offline)
 
 def _linearised(rdir: Path, quantity: str) -> np.ndarray:
-    """The series of mu* = <S>/<P> (linearised) or of nu, from series.txt."""
+    """The series of mu* = <S>/<P> (linearised, less its regression on the
+    control variate P0/P when the series has it) or of nu, from series.txt."""
     path = rdir / "series.txt"
     names = path.read_text().splitlines()[1].lstrip("# ").split()
     data = np.loadtxt(path)
     col = {n: data[:, k] for k, n in enumerate(names)}
     if quantity == "mu_star":
         A, B = col["Scell"].mean(), col["Pcell"].mean()
-        return col["Scell"] / B - A / B ** 2 * col["Pcell"]
+        u = col["Scell"] / B - A / B ** 2 * col["Pcell"]
+        if "P0P" in col:            # the decks' control variate (docs/fix_flow_control.md)
+            c = col["P0P"] - col["P0P"].mean()
+            u = u - np.dot(u - u.mean(), c) / np.dot(c, c) * c
+        return u
     return col[quantity]
 
 
@@ -156,7 +161,8 @@ def fixed_blocks(u: np.ndarray, nb: int) -> float:
 
 OFFLINE = {"sokal c=5": lambda u: sokal(u, 5), "sokal c=10": lambda u: sokal(u, 10),
            "sokal c=20": lambda u: sokal(u, 20), "5 blocks": lambda u: fixed_blocks(u, 5),
-           "10 blocks": lambda u: fixed_blocks(u, 10), "20 blocks": lambda u: fixed_blocks(u, 20)}
+           "8 blocks": lambda u: fixed_blocks(u, 8), "10 blocks": lambda u: fixed_blocks(u, 10),
+           "20 blocks": lambda u: fixed_blocks(u, 20)}
 
 
 def offline(out: Path, etas: list[float]) -> list[dict]:
@@ -177,7 +183,7 @@ def offline(out: Path, etas: list[float]) -> list[dict]:
 
 def markdown(res: dict) -> str:
     heads = {"err": "default", "err_autocorr": "autocorr.", "err_blocking": "blocking",
-             "block_err": "blocks of 1"}
+             "err_batch": "8 batches", "block_err": "blocks of 1"}
     lines = ["| η | quantity | replicas | mean | replica std | "
              + " | ".join(f"σ {heads[e]} (mean) | rms {heads[e]}" for e in ESTIMATORS)
              + " | 0.8 ≤ rms ≤ 1.25 (default) |",
@@ -194,6 +200,9 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
                                  epilog=__doc__.split("\n\n", 1)[1])
     ap.add_argument("--seeds", type=int, default=10, help="replicas per state (default 10)")
+    ap.add_argument("--first-seed", type=int, default=1, help="seeds first-seed ... first-seed + seeds - 1 (default 1)")
+    ap.add_argument("--strain", type=float, default=PARAMS["strain"],
+                    help=f"fixed production strain of each replica (default {PARAMS['strain']})")
     ap.add_argument("--etas", default=",".join(str(e) for e in STATES), help="states (default 0,30,70)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="runs at a time")
     ap.add_argument("--out", default=str(ROOT / "results" / "replicas"))
@@ -212,7 +221,8 @@ def main(argv=None) -> int:
             print(f"| {r['eta']:g} | {r['quantity']} | {r['replicas']} | "
                   + " | ".join(f"{r[k]:.2f}" for k in OFFLINE) + " |")
         return 0
-    tasks = [(eta, seed) for seed in range(1, args.seeds + 1) for eta in etas]
+    params = dict(PARAMS, strain=args.strain, max_strain=max(40, args.strain))
+    tasks = [(eta, seed) for seed in range(args.first_seed, args.first_seed + args.seeds) for eta in etas]
     try:
         from tqdm import tqdm
     except ImportError:                      # progress bars are optional
@@ -221,14 +231,14 @@ def main(argv=None) -> int:
     results: dict[float, list[dict]] = {eta: [] for eta in etas}
     failed = []
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        futures = {pool.submit(run_one, out, eta, seed, args.lmp, Path(args.deckdir)): (eta, seed) for eta, seed in tasks}
+        futures = {pool.submit(run_one, out, eta, seed, args.lmp, Path(args.deckdir), params): (eta, seed) for eta, seed in tasks}
         for fut in tqdm(futures, desc="replicas", total=len(futures)):
             eta, seed = futures[fut]
             try:
                 results[eta].append(fut.result())
             except RuntimeError as err:
                 failed.append(str(err))
-    res = analyse(results)
+    res = analyse(results, params)
     res["failed"] = failed
     out.mkdir(parents=True, exist_ok=True)
     (out / "replicas.json").write_text(json.dumps(res, indent=1) + "\n")

@@ -125,11 +125,12 @@ std::string hms(double seconds)
 FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), sample_every(0), block_steps(0), progress_label("strain"), iprogress(-1),
     min_production(10.0), max_production(40.0), max_transient(40.0), checkpoint_every(0.0),
-    target_value(-1), target_err(0.0), window_c(5.0), error_method(ERR_MAX), stage_var("stage"),
-    event_var("event"), maxbins(4096), stage(TRANSIENT), started(0), origin(0), next_sample(0),
-    block_samples(0), stage_start(0.0), time_to_steady(NaN), steady_found(0), last_checkpoint(0.0),
-    total_samples(0), bin_size(1), bin_fill(0), nbins(0), wall_transient(0.0), wall_production(0.0),
-    progress_transient_done(0.0), wall_mark(0.0), eta_seconds(NaN), halted(false)
+    target_value(-1), target_err(0.0), window_c(5.0), nbatches(8), error_method(ERR_MAX),
+    stage_var("stage"), event_var("event"), maxbins(4096), stage(TRANSIENT), started(0), origin(0),
+    next_sample(0), block_samples(0), stage_start(0.0), time_to_steady(NaN), steady_found(0),
+    last_checkpoint(0.0), total_samples(0), bin_size(1), bin_fill(0), nbins(0), wall_transient(0.0),
+    wall_production(0.0), progress_transient_done(0.0), wall_mark(0.0), eta_seconds(NaN),
+    halted(false)
 {
   after_abort = max_scan = 0.0;
   steady_trend = 0;
@@ -165,10 +166,11 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
                name);
     return -1;
   };
-  const char *keywords[] = {
-      "sample",     "block", "progress",    "value", "steady",  "production", "transient", "target",
-      "checkpoint", "label", "window",      "stage", "event",   "summary",    "record",    "errors",
-      "series",     "abort", "after_abort", "scan",  "outcome", "steady_test"};
+  const char *keywords[] = {"sample",     "block",       "progress", "value",       "steady",
+                            "production", "transient",   "target",   "checkpoint",  "label",
+                            "window",     "stage",       "event",    "summary",     "record",
+                            "errors",     "series",      "abort",    "after_abort", "scan",
+                            "outcome",    "steady_test", "batches"};
   auto is_keyword = [&](const char *s) {
     for (const char *kw : keywords)
       if (strcmp(s, kw) == 0) return true;
@@ -229,6 +231,17 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
         v.b = parse_series(arg[iarg]);
         v.q = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
         iarg += 2;
+      }
+      if (iarg < narg && strcmp(arg[iarg], "control") == 0) {
+        need(iarg, 2, "value NAME ... control v_c c0");
+        v.c = parse_series(arg[iarg + 1]);
+        v.c0 = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+        if (v.c == v.a || v.c == v.b)
+          error->all(
+              FLERR,
+              "fix flow/control: value {}: the control variable {} is one of the value's own",
+              v.name, arg[iarg + 1]);
+        iarg += 3;
       }
       values.push_back(v);
     } else if (kw == "steady") {
@@ -291,10 +304,18 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
         error_method = ERR_AUTOCORR;
       else if (m == "blocking")
         error_method = ERR_BLOCKING;
+      else if (m == "batch")
+        error_method = ERR_BATCH;
       else if (m == "max")
         error_method = ERR_MAX;
       else
-        error->all(FLERR, "fix flow/control: errors {}: accepted autocorr, blocking, max", m);
+        error->all(FLERR, "fix flow/control: errors {}: accepted autocorr, blocking, batch, max",
+                   m);
+      iarg += 2;
+    } else if (kw == "batches") {
+      need(iarg, 1, "batches");
+      nbatches = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (nbatches < 4) error->all(FLERR, "fix flow/control: batches = {}: must be >= 4", nbatches);
       iarg += 2;
     } else if (kw == "series") {
       need(iarg, 1, "series");
@@ -567,7 +588,7 @@ double FixFlowControl::block_value(const Value &v, const std::vector<double> &su
 
 FixFlowControl::Estimate FixFlowControl::estimate(int k) const
 {
-  Estimate e{NaN, NaN, NaN, NaN, NaN, NaN, ""};
+  Estimate e{NaN, NaN, NaN, NaN, NaN, NaN, NaN, ""};
   const Value &v = values[k];
   if (total_samples == 0) {
     e.why = "no production samples";
@@ -581,6 +602,7 @@ FixFlowControl::Estimate FixFlowControl::estimate(int k) const
     return e;
   }
   e.mean = v.b >= 0 ? A * std::pow(B, v.q) : A;
+  e.plain = e.mean;
   const int nblocks = static_cast<int>(history.size());
   if (stage == TRANSIENT || nblocks < MIN_BLOCKS_FOR_ERROR) {
     e.why = fmt::format("a production of {} block(s) gives no error estimate (>= {} needed)",
@@ -594,19 +616,33 @@ FixFlowControl::Estimate FixFlowControl::estimate(int k) const
   const double cb = v.b >= 0 ? v.q * A * std::pow(B, v.q - 1.0) : 0.0;
   for (int i = 0; i < N; ++i)
     u[i] = ca * bins[i * ns + v.a] + (v.b >= 0 ? cb * bins[i * ns + v.b] : 0.0);
+  if (v.c >= 0) control_variate(v, u, e);
   const auto sokal = FlowStatistics::autocorrelation_window(u, window_c);
   const auto blocking = FlowStatistics::automated_blocking(u);
+  const auto batch = FlowStatistics::batch_means(u, nbatches);
   e.err_autocorr = sokal.err;
   e.err_blocking = blocking.err;
-  const FlowStatistics::MeanError *use = &sokal;
-  if (error_method == ERR_BLOCKING)
-    use = &blocking;
-  else if (error_method == ERR_MAX)
-    use = (std::isfinite(blocking.err) && !(blocking.err <= sokal.err)) ? &blocking : &sokal;
-  if (error_method == ERR_MAX && !(std::isfinite(sokal.err) && std::isfinite(blocking.err))) {
-    e.why = !std::isfinite(sokal.err) ? "autocorrelation window: " + sokal.why
-                                      : "automated blocking: " + blocking.why;
-    return e;
+  e.err_batch = batch.err;
+  const FlowStatistics::MeanError *use = error_method == ERR_AUTOCORR ? &sokal
+      : error_method == ERR_BLOCKING                                  ? &blocking
+                                                                      : &batch;
+  if (error_method == ERR_MAX) {
+    // the largest of those available; the others' reasons are noted
+    use = nullptr;
+    std::string missing;
+    const std::pair<const char *, const FlowStatistics::MeanError *> all[] = {
+        {"autocorrelation window", &sokal},
+        {"automated blocking", &blocking},
+        {"batch means", &batch}};
+    for (const auto &m : all) {
+      if (!std::isfinite(m.second->err)) {
+        missing += fmt::format("{}{}: {}", missing.empty() ? "" : "; ", m.first, m.second->why);
+        continue;
+      }
+      if (!use || m.second->err > use->err) use = m.second;
+    }
+    e.why = missing;
+    if (!use) return e;
   }
   if (!std::isfinite(use->err)) {
     e.why = use->why;
@@ -616,6 +652,41 @@ FixFlowControl::Estimate FixFlowControl::estimate(int k) const
   e.tau = use->tau * bin_size;    // in samples
   e.neff = N / use->tau;
   return e;
+}
+
+/* ----------------------------------------------------------------------
+   control variate (e.g. Nelson, Management Science 36, 1990): c has the
+   exact steady mean c0 -- the cell's measured pressure over the imposed
+   one, since dH/dt = (P0 - P) L / gp keeps the integral of P0 - P bounded
+   (section 3.1: steady state is <P0> = P).  The fluctuations of mu* that
+   follow those of the pressure average out faster than 1/sqrt(T) and fool
+   the correlation-time estimators (the replicas of docs/reproduction.md);
+   the estimate x - beta (<c> - c0), beta the regression coefficient of the
+   linearised series u on c over the bins, removes them, and its error is
+   that of the series u - beta c.
+------------------------------------------------------------------------- */
+
+void FixFlowControl::control_variate(const Value &v, std::vector<double> &u, Estimate &e) const
+{
+  const size_t ns = series.size();
+  const int N = static_cast<int>(u.size());
+  double um = 0.0, cm = 0.0;
+  for (int i = 0; i < N; ++i) {
+    um += u[i];
+    cm += bins[i * ns + v.c];
+  }
+  um /= N;
+  cm /= N;
+  double cov = 0.0, var = 0.0;
+  for (int i = 0; i < N; ++i) {
+    const double dc = bins[i * ns + v.c] - cm;
+    cov += (u[i] - um) * dc;
+    var += dc * dc;
+  }
+  if (!(var > 0.0)) return;    // a constant control: nothing to remove
+  e.beta = cov / var;
+  for (int i = 0; i < N; ++i) u[i] -= e.beta * (bins[i * ns + v.c] - cm);
+  e.mean -= e.beta * (total_sum[v.c] / total_samples - v.c0);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -1236,11 +1307,19 @@ FixFlowControl::summary_items(const std::vector<std::string> &extra) const
     const auto &v = values[k];
     add(v.name, json_number(est[k].mean));
     add(v.name + "_err", json_number(est[k].err));
-    if (!std::isfinite(est[k].err)) add(v.name + "_err_reason", json_string(est[k].why));
+    if (!std::isfinite(est[k].err))
+      add(v.name + "_err_reason", json_string(est[k].why));
+    else if (!est[k].why.empty())
+      add(v.name + "_err_note", json_string("not available: " + est[k].why));
     add(v.name + "_err_autocorr", json_number(est[k].err_autocorr));
     add(v.name + "_err_blocking", json_number(est[k].err_blocking));
+    add(v.name + "_err_batch", json_number(est[k].err_batch));
     add(v.name + "_tau_int", json_number(est[k].tau * sample_every * step_progress));
     add(v.name + "_n_eff", json_number(est[k].neff));
+    if (v.c >= 0) {
+      add(v.name + "_plain", json_number(est[k].plain));
+      add(v.name + "_control_beta", json_number(est[k].beta));
+    }
     // the block error of earlier versions (independent blocks assumed), for comparison
     double s = 0.0, s2 = 0.0;
     for (const auto &row : history) {
@@ -1254,11 +1333,13 @@ FixFlowControl::summary_items(const std::vector<std::string> &extra) const
       json_string(
           error_method == ERR_AUTOCORR
               ? fmt::format("integrated autocorrelation time, Sokal window c = {:g}", window_c)
-              : error_method == ERR_BLOCKING
-              ? std::string("automated blocking (Jonsson 2018)")
-              : fmt::format("the larger of: integrated autocorrelation time (Sokal window "
-                            "c = {:g}), automated blocking (Jonsson 2018)",
-                            window_c)));
+              : error_method == ERR_BLOCKING ? std::string("automated blocking (Jonsson 2018)")
+              : error_method == ERR_BATCH    ? fmt::format("batch means, {} batches", nbatches)
+                                             : fmt::format("the largest of: integrated "
+                                                              "autocorrelation time (Sokal window c "
+                                                              "= {:g}), automated blocking (Jonsson "
+                                                              "2018), batch means ({} batches)",
+                                                           window_c, nbatches)));
   add(progress_label, json_number(p));
   add("blocks", json_number(static_cast<double>(nb)));
   add("block_" + progress_label, json_number(nb > 0 ? p / nb : NaN));

@@ -50,16 +50,22 @@ class FixFlowControl : public Fix {
   // and for a unit test through the summary)
   struct Estimate {
     double mean, err, tau, neff;
-    double err_autocorr, err_blocking;    // the two estimators (err is one of them, or the larger)
-    std::string why;                      // non-empty: err is not available, and why
+    double err_autocorr, err_blocking, err_batch;    // the estimators (err: one, or the largest)
+    std::string why;       // err not available: why; else an estimator that was not (errors max)
+    double plain = 0.0;    // the mean without the control variate
+    double beta = 0.0;     // the control variate's coefficient (0: none)
   };
 
  private:
   // a reported quantity: <a> (b < 0) or <a> <b>^q (mu* = <S>/<P>: q = -1)
+  // control: a sampled variable c of exactly known steady mean c0 (the
+  // measured over the imposed pressure of the cell: 1), a control variate
   struct Value {
     std::string name;
     int a, b;
     double q;
+    int c = -1;
+    double c0 = 0.0;
   };
   // a steady-state criterion on a value: |change| <= tol (abs) or tol |mean| (rel)
   struct Steady {
@@ -98,7 +104,8 @@ class FixFlowControl : public Fix {
   int target_value;
   double target_err;
   double window_c;
-  enum { ERR_AUTOCORR, ERR_BLOCKING, ERR_MAX };
+  int nbatches;    // batch means: batches of the production
+  enum { ERR_AUTOCORR, ERR_BLOCKING, ERR_BATCH, ERR_MAX };
   int error_method;
   std::string series_file;
   std::string stage_var, event_var, outcome_var, summary_file;
@@ -155,6 +162,7 @@ class FixFlowControl : public Fix {
   std::string stage_text() const;
   double current_mean(int) const;
   Estimate estimate(int) const;
+  void control_variate(const Value &, std::vector<double> &, Estimate &) const;
   double block_value(const Value &, const std::vector<double> &, int) const;
   void merge_bins();
   void set_string(const std::string &, const std::string &);

@@ -93,5 +93,26 @@ namespace FlowStatistics {
     return {NaN, NaN, "no blocking level passes the test (the series is too short)"};
   }
 
+  MeanError batch_means(const std::vector<double> &x, int nb)
+  {
+    const size_t len = nb > 1 ? x.size() / nb : 0;
+    if (len < 1) return {NaN, NaN, "fewer samples than batches"};
+    const size_t first = x.size() - len * nb;
+    std::vector<double> m(nb, 0.0);
+    double c0 = 0.0, mean = 0.0;
+    for (size_t i = first; i < x.size(); ++i) mean += x[i];
+    mean /= static_cast<double>(len * nb);
+    for (size_t i = first; i < x.size(); ++i) {
+      m[(i - first) / len] += x[i] / len;
+      c0 += (x[i] - mean) * (x[i] - mean);
+    }
+    c0 /= static_cast<double>(len * nb);
+    double var = 0.0;
+    for (double v : m) var += (v - mean) * (v - mean);
+    const double var_mean = var / (nb - 1) / nb;
+    if (c0 <= 0.0) return {0.0, 1.0, ""};
+    return {std::sqrt(var_mean), var_mean * static_cast<double>(len * nb) / c0, ""};
+  }
+
 }    // namespace FlowStatistics
 }    // namespace LAMMPS_NS

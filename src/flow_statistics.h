@@ -31,6 +31,11 @@ namespace FlowStatistics {
   // chi^2 with (levels left) degrees of freedom; the error is that of the
   // block means at that level.  Uses the last 2^d samples (d maximal).
   MeanError automated_blocking(const std::vector<double> &x);
+  // Batch means: the last nb * floor(n/nb) samples in nb consecutive batches;
+  // the error from the unbiased variance of the batch means.  Long batches
+  // keep the slow modes that the two estimators above cut off in a short
+  // series (the solid fraction's, docs/reproduction.md)
+  MeanError batch_means(const std::vector<double> &x, int nb);
 
 }    // namespace FlowStatistics
 }    // namespace LAMMPS_NS

@@ -72,7 +72,10 @@ def test_error_and_correlation_time_of_an_ou_process(ou_run):
     # both estimators find it, and the reported error is the larger
     assert s["u_err_autocorr"] == pytest.approx(analytic, rel=0.3)
     assert s["u_err_blocking"] == pytest.approx(analytic, rel=0.4)
-    assert s["u_err"] == max(s["u_err_autocorr"], s["u_err_blocking"])
+    # batch means (8 batches of 25 time units, 7 degrees of freedom: ~27 % scatter)
+    assert s["u_err_batch"] == pytest.approx(analytic, rel=0.6)
+    assert s["u_err"] == max(s["u_err_autocorr"], s["u_err_blocking"], s["u_err_batch"])
+    assert "u_err_note" not in s
     # the mean is 1 within a few of its errors
     assert abs(s["u"] - 1.0) < 4 * analytic
     # blocks of 20 time units = 20 correlation times: the block error is honest here too
@@ -426,12 +429,43 @@ def test_scan_state_restored_from_a_restart_file(lammps):
     ("steady_test median 6", "accepted halves, trend"),
     ("after_abort -1", "must be >= 0"),
     ("record steps=3", "the summary has the key steps twice"),
+    ("batches 2", "batches = 2: must be >= 4"),
+    ("errors median", "accepted autocorr, blocking, batch, max"),
+    ("value y v_p control v_x", "value NAME ... control v_c c0"),
+    ("value y v_x control v_x 1", "the control variable v_x is one of the value's own"),
 ])
 def test_bad_keywords(lammps, fix, message):
     run = lammps(PREAMBLE + "variable x equal step\n"
                  "fix control all flow/control sample 10 block 50 progress v_p value x v_x " + fix + "\n",
                  check=False)
     assert run.returncode == 1 and message in run.error_text(), run.stdout[-1500:]
+
+
+def test_control_variate_removes_what_follows_a_variable_of_known_mean(lammps):
+    """x = 2 + 0.5 (c - 1) + 0.01 w, c = 1 + sin(0.0013 step) of known mean 1
+    (as the cell's P0/P), w = cos(0.7 step): over a production that is not a
+    whole period, <c> != 1 and the plain mean of x is off by 0.5 (<c> - 1);
+    `control v_c 1` gives 2 + 0.01 <w> (the regression of x on c over the
+    bins takes out the 0.5), and the plain mean is kept as x_plain."""
+    fix = ("fix control all flow/control sample 10 block 50 progress v_p label step "
+           "value x v_x control v_c 1 value y v_x transient 200 production 3000 3000 "
+           "summary out.json\n")
+    variables = ("variable c equal 1+sin(0.0013*step)\nvariable w equal cos(0.7*step)\n"
+                 "variable x equal 2+0.5*(v_c-1)+0.01*v_w\n")
+    run = lammps(deck(fix, variables))
+    s = json.loads((run.workdir / "out.json").read_text())
+    # the production's samples: steps after the transient, every 10
+    first = int(round(s["steps"] - s["production_steps"]))
+    steps = range(first + 10, int(s["steps"]) + 1, 10)
+    cbar = sum(1 + math.sin(0.0013 * k) for k in steps) / len(steps)
+    wbar = sum(math.cos(0.7 * k) for k in steps) / len(steps)
+    assert abs(cbar - 1) > 0.05    # the test means something
+    assert s["x_plain"] == pytest.approx(2 + 0.5 * (cbar - 1) + 0.01 * wbar, abs=1e-12)
+    assert s["y"] == pytest.approx(s["x_plain"], abs=1e-12)
+    assert s["x_control_beta"] == pytest.approx(0.5, abs=0.01)
+    assert s["x"] == pytest.approx(2 + 0.01 * wbar, abs=0.01 * abs(cbar - 1) + 1e-6)
+    assert abs(s["x"] - 2) < 0.011 and abs(s["y"] - 2) > 0.02
+    assert s["x_err"] < s["y_err"] / 10
 
 
 def test_summary_before_the_end_is_refused(lammps):
