@@ -87,7 +87,12 @@ def test_walls_bulk_matches_biperiodic(project, tmp_path_factory):
     """Next to rough walls the grains slip and order in layers, so the bulk
     shears more slowly than V/H (about 0.8 V/H here): the bi-periodic cell is
     run at the bulk's inertial number I_local = gdot_bulk sqrt(m/P_bulk), the
-    quantity mu*(I) depends on (section 5.2)."""
+    quantity mu*(I) depends on (section 5.2), with as many grains as the
+    walls cell (n = 800): chart 3 of docs/benchmarks.md has n = 400 at
+    0.0028 +/- 0.0040 above n = 800 in mu* at eta = 0, I = 0.1, and at this
+    I_local (0.076) n = 400 gave 0.3757 +/- 0.0020 against n = 800's 0.3669
+    +/- 0.0024 (walls: 0.3690 +/- 0.0025), more than the combined error of
+    this comparison since the errors use the control variate."""
     walls = _run(tmp_path_factory, "walls", "shear_walls.in", n=800, strain=20)
     assert walls["geometry"] == "walls"
     assert abs(walls["P0_over_P"] - 1.0) < 0.1
@@ -95,7 +100,7 @@ def test_walls_bulk_matches_biperiodic(project, tmp_path_factory):
     # that its I_local matches (P_contact from the I = 0.1 run)
     p_contact = (COMMON["I"] / project["I_local"]) ** 2
     inertial = walls["I_local"] * math.sqrt(p_contact)
-    bulk_like = _run(tmp_path_factory, "bulk_like", "shear.in", n=400, strain=20, I=inertial)
+    bulk_like = _run(tmp_path_factory, "bulk_like", "shear.in", n=800, strain=20, I=inertial)
     print(f"walls I_local = {walls['I_local']:.4f} +/- {walls['I_local_err']:.4f}; "
           f"bi-periodic I_local = {bulk_like['I_local']:.4f}")
     assert abs(bulk_like["I_local"] - walls["I_local"]) < 2 * walls["I_local_err"]
