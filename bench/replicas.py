@@ -128,21 +128,29 @@ def analyse(runs: dict[float, list[dict]], params: dict = PARAMS) -> dict:
 # the estimators on the production bins each replica wrote (series.txt), to
 # choose fix flow/control's default from the replicas (--offline)
 
-def _linearised(rdir: Path, quantity: str) -> np.ndarray:
-    """The series of mu* = <S>/<P> (linearised, less its regression on the
-    control variate P0/P when the series has it) or of nu, from series.txt."""
+def _columns(rdir: Path) -> dict[str, np.ndarray]:
     path = rdir / "series.txt"
     names = path.read_text().splitlines()[1].lstrip("# ").split()
-    data = np.loadtxt(path)
-    col = {n: data[:, k] for k, n in enumerate(names)}
-    if quantity == "mu_star":
-        A, B = col["Scell"].mean(), col["Pcell"].mean()
-        u = col["Scell"] / B - A / B ** 2 * col["Pcell"]
-        if "P0P" in col:            # the decks' control variate (docs/fix_flow_control.md)
-            c = col["P0P"] - col["P0P"].mean()
-            u = u - np.dot(u - u.mean(), c) / np.dot(c, c) * c
-        return u
-    return col[quantity]
+    data = np.loadtxt(path, ndmin=2)
+    return {n: data[:, k] for k, n in enumerate(names)}
+
+
+def value_and_series(col: dict[str, np.ndarray], quantity: str) -> tuple[float, np.ndarray]:
+    """The production estimate of mu* = <S>/<P> (less its regression on the
+    control variate P0/P when the series has it, as the decks do) or of nu
+    from the bins, and the (linearised) series its error comes from."""
+    if quantity != "mu_star":
+        x = col[quantity]
+        return float(x.mean()), x
+    A, B = col["Scell"].mean(), col["Pcell"].mean()
+    u = col["Scell"] / B - A / B ** 2 * col["Pcell"]
+    x = A / B
+    if "P0P" in col:            # the decks' control variate (docs/fix_flow_control.md)
+        c = col["P0P"] - col["P0P"].mean()
+        beta = np.dot(u - u.mean(), c) / np.dot(c, c)
+        u = u - beta * c
+        x -= beta * (col["P0P"].mean() - 1.0)
+    return float(x), u
 
 
 def sokal(u: np.ndarray, c: float) -> float:
@@ -154,29 +162,75 @@ def sokal(u: np.ndarray, c: float) -> float:
     return float(np.sqrt(acf[0] * tau[ok[0]] / n)) if len(ok) else float("nan")
 
 
+def jonsson(u: np.ndarray) -> float:
+    """Automated blocking (Jonsson 2018), as src/flow_statistics.cpp."""
+    from scipy.stats import chi2
+    d = int(np.floor(np.log2(len(u))))
+    if d < 4:
+        return float("nan")
+    y = np.asarray(u[len(u) - 2 ** d:], float)
+    mean = y.mean()
+    s, g = np.empty(d), np.empty(d)
+    for k in range(d):
+        s[k] = np.sum((y - mean) ** 2) / len(y)
+        g[k] = np.sum((y[:-1] - mean) * (y[1:] - mean)) / len(y)
+        y = 0.5 * (y[0::2] + y[1::2])
+    M = np.cumsum((((g / s) ** 2) * 2.0 ** np.arange(d, 0, -1))[::-1])[::-1]
+    for k in range(d):
+        if M[k] < chi2.ppf(0.99, d - k):
+            return float(np.sqrt(s[k] / 2 ** (d - k))) if d - k >= 2 else float("nan")
+    return float("nan")
+
+
+def batch_means(u: np.ndarray, nb: int = 8) -> float:
+    """The last nb * (n // nb) samples in nb batches, as src/flow_statistics.cpp."""
+    n = len(u) // nb
+    if n < 1:
+        return float("nan")
+    m = np.asarray(u[len(u) - n * nb:]).reshape(nb, n).mean(axis=1)
+    return float(m.std(ddof=1) / np.sqrt(nb))
+
+
+def default_error(u: np.ndarray) -> float:
+    """errors max of fix flow/control: the largest available of the three."""
+    e = [x for x in (sokal(u, 5), jonsson(u), batch_means(u, 8)) if math.isfinite(x)]
+    return max(e) if e else float("nan")
+
+
 def fixed_blocks(u: np.ndarray, nb: int) -> float:
     m = np.array([b.mean() for b in np.array_split(u, nb)])
     return float(m.std(ddof=1) / np.sqrt(nb))
 
 
-OFFLINE = {"sokal c=5": lambda u: sokal(u, 5), "sokal c=10": lambda u: sokal(u, 10),
-           "sokal c=20": lambda u: sokal(u, 20), "5 blocks": lambda u: fixed_blocks(u, 5),
-           "8 blocks": lambda u: fixed_blocks(u, 8), "10 blocks": lambda u: fixed_blocks(u, 10),
+OFFLINE = {"default (largest of 3)": default_error, "sokal c=5": lambda u: sokal(u, 5),
+           "sokal c=20": lambda u: sokal(u, 20), "blocking": jonsson,
+           "8 batches": batch_means, "5 blocks": lambda u: fixed_blocks(u, 5),
            "20 blocks": lambda u: fixed_blocks(u, 20)}
 
 
-def offline(out: Path, etas: list[float]) -> list[dict]:
+def offline(out: Path, etas: list[float], strain: float | None = None) -> list[dict]:
+    """The rms ratio of each estimator of OFFLINE on the replicas' series,
+    over their whole production or its first ``strain``."""
     rows = []
     for eta in etas:
         dirs = sorted((out / f"eta{eta:g}").glob("seed*/series.txt"))
         for q in QUANTITIES:
-            xs, errs = [], {k: [] for k in OFFLINE}
+            xs, errs, check = [], {k: [] for k in OFFLINE}, []
             for path in dirs:
-                xs.append(json.loads((path.parent / "summary.json").read_text())[q])
-                u = _linearised(path.parent, q)
+                summary = json.loads((path.parent / "summary.json").read_text())
+                col = _columns(path.parent)
+                if strain is not None:
+                    keep = int(round(len(next(iter(col.values()))) * strain / summary["strain"]))
+                    col = {k: v[:keep] for k, v in col.items()}
+                else:   # the port against the fix's own numbers
+                    x, u = value_and_series(col, q)
+                    check.append(abs(default_error(u) / summary[f"{q}_err"] - 1))
+                x, u = value_and_series(col, q)
+                xs.append(x)
                 for k, f in OFFLINE.items():
                     errs[k].append(f(u))
             rows.append({"eta": eta, "quantity": q, "replicas": len(xs),
+                         "port_max_rel_dev": max(check) if check else None,
                          **{k: rms_ratio(xs, v) for k, v in errs.items()}})
     return rows
 
@@ -209,17 +263,24 @@ def main(argv=None) -> int:
     ap.add_argument("--lmp", default=lmp_binary())
     ap.add_argument("--offline", action="store_true",
                     help="no runs: the rms of other estimators on the replicas' series.txt")
+    ap.add_argument("--truncate", type=float, default=None,
+                    help="with --offline: only the first TRUNCATE strain of each production")
     ap.add_argument("--deckdir", default=str(ROOT / "inputs"),
                     help="the decks (default inputs/; pass a copy to edit inputs/ while this runs)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     etas = [float(x) for x in args.etas.split(",")]
     if args.offline:
-        rows = offline(out, etas)
+        rows = offline(out, etas, args.truncate)
+        print(f"production strain {args.truncate or 'as run'}: rms ratio per estimator")
         print("| η | quantity | replicas | " + " | ".join(OFFLINE) + " |")
+        print("|---|---|---|" + "---|" * len(OFFLINE))
         for r in rows:
             print(f"| {r['eta']:g} | {r['quantity']} | {r['replicas']} | "
                   + " | ".join(f"{r[k]:.2f}" for k in OFFLINE) + " |")
+        dev = [r["port_max_rel_dev"] for r in rows if r["port_max_rel_dev"] is not None]
+        if dev:
+            print(f"the Python default against the fix's own errors: largest relative deviation {max(dev):.1e}")
         return 0
     params = dict(PARAMS, strain=args.strain, max_strain=max(40, args.strain))
     tasks = [(eta, seed) for seed in range(args.first_seed, args.first_seed + args.seeds) for eta in etas]
