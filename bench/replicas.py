@@ -299,6 +299,14 @@ def main(argv=None) -> int:
                 results[eta].append(fut.result())
             except RuntimeError as err:
                 failed.append(str(err))
+    # every replica of the folder counts, also those of earlier calls with
+    # other seeds (--first-seed), if they ran with the same production
+    for eta in etas:
+        seen = {s["seed"] for s in results[eta]}
+        for path in sorted((out / f"eta{eta:g}").glob("seed*/summary.json")):
+            s = json.loads(path.read_text())
+            if s["seed"] not in seen and s.get("min_strain") == params["strain"]:
+                results[eta].append(s)
     res = analyse(results, params)
     res["failed"] = failed
     out.mkdir(parents=True, exist_ok=True)
