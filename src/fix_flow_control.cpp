@@ -40,6 +40,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -50,7 +51,8 @@ using namespace FixConst;
 
 namespace {
 
-constexpr int RESTART_VERSION = 3;    // 2: without the abort and scan state
+// 2: without the abort and scan state; 3: without the definition's fingerprint
+constexpr int RESTART_VERSION = 4;
 constexpr int MIN_BLOCKS_FOR_ERROR = 2;
 const double NaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -1441,6 +1443,22 @@ void FixFlowControl::write_series()
    a run resumed from a checkpoint continues the same statistics
 ------------------------------------------------------------------------- */
 
+// the variables and values the state's sums belong to, as a number a restart
+// file can hold exactly (FNV-1a, 52 bits)
+double FixFlowControl::definition_fingerprint() const
+{
+  std::string text;
+  for (const auto &name : series) text += name + ";";
+  for (const auto &v : values)
+    text += fmt::format("{}:{}:{}:{:.17g}:{}:{:.17g};", v.name, v.a, v.b, v.q, v.c, v.c0);
+  uint64_t h = 1469598103934665603ULL;
+  for (unsigned char ch : text) {
+    h ^= ch;
+    h *= 1099511628211ULL;
+  }
+  return static_cast<double>(h >> 12);
+}
+
 void FixFlowControl::write_restart(FILE *fp)
 {
   std::vector<double> d;
@@ -1448,6 +1466,7 @@ void FixFlowControl::write_restart(FILE *fp)
   d.push_back(RESTART_VERSION);
   d.push_back(ns);
   d.push_back(nv);
+  d.push_back(definition_fingerprint());
   d.push_back(stage);
   d.push_back(started);
   d.push_back(origin);
@@ -1505,7 +1524,7 @@ void FixFlowControl::restart(char *buf)
     return d[i++];
   };
   const int version = static_cast<int>(next());
-  if (version != RESTART_VERSION && version != 2)
+  if (version < 2 || version > RESTART_VERSION)
     error->all(FLERR, "fix flow/control: the restart file holds a state of another version");
   const auto ns = static_cast<size_t>(next()), nv = static_cast<size_t>(next());
   if (ns != series.size() || nv != values.size())
@@ -1513,6 +1532,22 @@ void FixFlowControl::restart(char *buf)
                "fix flow/control: the restart file's state has {} variables and {} values, "
                "this fix {} and {}: define the fix as in the run that wrote it",
                ns, nv, series.size(), values.size());
+  if (version >= 4) {
+    if (next() != definition_fingerprint())
+      error->all(FLERR,
+                 "fix flow/control: the restart file's fix was defined with other variables or "
+                 "values (names, order, exponents, controls): define the fix as in the run that "
+                 "wrote it");
+  } else {
+    // the decks of that version sampled the variables in another order
+    for (const auto &v : values)
+      if (v.c >= 0)
+        error->all(FLERR,
+                   "fix flow/control: the restart file was written by an earlier version "
+                   "(state version {}) and this fix has a control variate (value {}): resume "
+                   "with that version, or start the run afresh",
+                   version, v.name);
+  }
   stage = static_cast<int>(next());
   started = static_cast<int>(next());
   origin = static_cast<bigint>(next());

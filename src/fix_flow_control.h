@@ -163,6 +163,7 @@ class FixFlowControl : public Fix {
   double current_mean(int) const;
   Estimate estimate(int) const;
   void control_variate(const Value &, std::vector<double> &, Estimate &) const;
+  double definition_fingerprint() const;
   double block_value(const Value &, const std::vector<double> &, int) const;
   void merge_bins();
   void set_string(const std::string &, const std::string &);

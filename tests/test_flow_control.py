@@ -468,6 +468,27 @@ def test_control_variate_removes_what_follows_a_variable_of_known_mean(lammps):
     assert s["x_err"] < s["y_err"] / 10
 
 
+def test_a_restart_file_of_another_definition_is_refused(lammps):
+    """The state's sums are per sampled variable: a fix that samples the same
+    number of variables in another order (as the decks do since mu*'s
+    control variate) must not take them over silently."""
+    fix = ("fix control all flow/control sample 10 block 50 progress v_p label step "
+           "VALUES transient 10000\n")
+    variables = "variable x equal step\nvariable y equal 2*step\n"
+    first = lammps(PREAMBLE + variables + fix.replace("VALUES", "value x v_x value y v_y")
+                   + "run 100\nwrite_restart state.restart\n")
+    same = fix.replace("VALUES", "value x v_x value y v_y")
+    swapped = fix.replace("VALUES", "value y v_y value x v_x")
+    for text, refused in ((same, False), (swapped, True)):
+        run = lammps(f"read_restart {first.workdir / 'state.restart'}\nvariable p equal step\n"
+                     + variables + text + "run 50\n", check=False)
+        if refused:
+            assert run.returncode == 1 and "defined with other variables or values" in \
+                run.error_text(), run.stdout[-1500:]
+        else:
+            assert run.returncode == 0, run.error_text()
+
+
 def test_summary_before_the_end_is_refused(lammps):
     run = lammps(PREAMBLE + "variable x equal 1.0\n"
                  "fix control all flow/control sample 10 block 50 progress v_p value x v_x "
