@@ -63,29 +63,17 @@ def finite(x) -> bool:
 
 
 def nan_to_none(obj):
-    """JSON-safe copy: numpy scalars/arrays to Python, NaN/inf to None."""
-    if isinstance(obj, dict):
-        return {str(k): nan_to_none(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [nan_to_none(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return nan_to_none(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (np.bool_,)):
-        return bool(obj)
-    if isinstance(obj, Path):
-        return str(obj)
-    return obj
+    """JSON-safe copy (numpy to Python, NaN/inf to None): the package's own
+    ``cohesive.io.json_safe``."""
+    from cohesive.io import json_safe
+    return json_safe(obj)
 
 
 def write_json(path: Path, data) -> Path:
+    """``cohesive.io.write_json`` (strict JSON), creating the folder."""
+    from cohesive.io import write_json as package_write_json
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(nan_to_none(data), indent=1, allow_nan=False) + "\n")
-    return path
+    return package_write_json(path, data)
 
 
 def merge_parts(path: Path, result: dict, parts: Iterable[str], computed: Iterable[str],

@@ -118,6 +118,17 @@ def analyse(runs: dict[float, list[dict]], params: dict = PARAMS) -> dict:
                 good = [x for x in sig if x]
                 row[f"mean_{est}"] = sum(good) / len(good) if good else float("nan")
             row["tau_int_mean"] = (sum(s.get(f"{q}_tau_int") or 0.0 for s in summaries) / n)
+            # r^2 = (spread / sigma_rms)^2 x <sigma_rms^2 / sigma_i^2> when the
+            # deviations do not depend on the run's own sigma: the first factor
+            # is the bias of the estimator, the second the inflation by its noise
+            # (1 for exact errors, nu/(nu-2) for a chi^2 estimate of nu degrees)
+            sig = [s.get(f"{q}_err") for s in summaries]
+            if n > 1 and all(x and x > 0 for x in sig):
+                ms = sum(x * x for x in sig) / n
+                row["spread_over_sigma_rms"] = spread / math.sqrt(ms)
+                row["sigma_noise_factor"] = math.sqrt(ms * sum(1 / (x * x) for x in sig) / n)
+            # the band r scatters in for honest errors and N replicas
+            row["r_scatter"] = 1 / math.sqrt(2 * (n - 1)) if n > 1 else float("nan")
             row["pass"] = bool(0.8 <= row["rms_err"] <= 1.25)
             table.append(row)
     return {"params": params, "states": list(runs), "table": table,
@@ -246,6 +257,14 @@ def markdown(res: dict) -> str:
         cells = " | ".join(f"{r['mean_' + e]:.4f} | {r['rms_' + e]:.2f}" for e in ESTIMATORS)
         lines.append(f"| {r['eta']:g} | {r['quantity']} | {r['replicas']} | {r['mean']:.4f} | "
                      f"{r['replica_std']:.4f} | {cells} | {'yes' if r['pass'] else 'NO'} |")
+    lines += ["", "The default's r as bias x noise: r^2 = (replica std / rms sigma)^2 x "
+              "<rms sigma^2 / sigma_i^2>; honest errors scatter r by +/- r_scatter.", "",
+              "| η | quantity | r default | replica std / rms σ | noise factor | r_scatter |",
+              "|---|---|---|---|---|---|"]
+    for r in res["table"]:
+        f = [r.get(k) for k in ("spread_over_sigma_rms", "sigma_noise_factor", "r_scatter")]
+        lines.append(f"| {r['eta']:g} | {r['quantity']} | {r['rms_err']:.2f} | "
+                     + " | ".join("n/a" if v is None else f"{v:.2f}" for v in f) + " |")
     return "\n".join(lines) + "\n"
 
 

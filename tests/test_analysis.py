@@ -148,7 +148,7 @@ def test_fit_cli_on_runs(shear_run, tmp_path):
 
 def test_analyze_bad_input(tmp_path, capsys, shear_run):
     assert main(["analyze", str(tmp_path / "missing")]) == 2
-    assert "summary.json: not found" in capsys.readouterr().err
+    assert "no such run directory" in capsys.readouterr().err
     bad = tmp_path / "empty"
     bad.mkdir()
     (bad / "summary.json").write_text((shear_run / "summary.json").read_text())

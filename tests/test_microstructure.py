@@ -22,15 +22,8 @@ import warnings  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-try:
-    from cohesive import microstructure as ms  # noqa: E402
-except ImportError:     # an installed cohesive without the module was imported first
-    import importlib.util
-    _spec = importlib.util.spec_from_file_location(
-        "cohesive.microstructure", ANALYSIS / "cohesive" / "microstructure.py")
-    ms = importlib.util.module_from_spec(_spec)
-    sys.modules[_spec.name] = ms
-    _spec.loader.exec_module(ms)
+from cohesive import microstructure as ms  # noqa: E402
+from cohesive.stats import exp_scale_through_origin  # noqa: E402
 from cohesive import io  # noqa: E402
 
 from conftest import INPUTS, run_lammps  # noqa: E402
@@ -200,7 +193,7 @@ def test_pore_size_distribution_is_area_weighted_exponential():
     assert abs(stats.G[0] - 1) < 1e-12 and np.all(np.diff(stats.G) <= 0)
     # a number-weighted G would give a far smaller scale
     number_G = 1 - np.arange(len(S)) / len(S)
-    assert ms._exp_fit_origin(np.sort(S), number_G) < 0.5 * Sp
+    assert exp_scale_through_origin(np.sort(S), number_G) < 0.5 * Sp
 
 
 # ------------------------------------------------------------------ synthetic fields
@@ -430,3 +423,86 @@ def test_cli_subcommand(shear_run, tmp_path, capsys):
     assert res["n_frames"] == 10 and "ell_nu" in capsys.readouterr().out
     bad = parser.parse_args(["microstructure", str(tmp_path / "missing"), "--quiet"])
     assert bad.func(bad) == 2
+
+
+def freud_pairs(frame, rmax):
+    """The same pairs from freud's AABBQuery on the sheared cell (a cell
+    between walls as a periodic box tall enough that no y image is within
+    rmax): queried 1e-4 beyond rmax (freud is float32), cut in float64."""
+    import freud
+    box = frame.box
+    tilt = box.xy - np.rint(box.xy / box.lx) * box.lx if box.periodic_y else 0.0
+    ly = box.ly if box.periodic_y else max(box.ly + 2.5 * rmax, 1.01 * box.lx)
+    fbox = freud.box.Box(Lx=box.lx, Ly=ly, xy=tilt / ly, is2D=True)
+    x, y = box.fold_y(frame.x, frame.y)
+    pts = fbox.wrap(np.column_stack([x - box.xlo - box.lx / 2, y - box.ylo - box.ly / 2,
+                                     np.zeros(len(x))]))
+    nl = freud.locality.AABBQuery(fbox, pts).query(
+        pts, {"r_max": rmax + 1e-4, "exclude_ii": True}).toNeighborList()
+    i, j = nl.query_point_indices.astype(int), nl.point_indices.astype(int)
+    dx, dy = box.minimum_image(frame.x[j] - frame.x[i], frame.y[j] - frame.y[i])
+    keep = np.hypot(dx, dy) < rmax
+    return sorted(zip(i[keep].tolist(), j[keep].tolist()))
+
+
+@pytest.mark.parametrize("tilt_fraction, periodic_y", [(0.0, True), (0.31, True), (0.5, True),
+                                                       (-0.47, True), (0.0, False)])
+def test_pairs_within_equal_brute_force_and_freud(tilt_fraction, periodic_y):
+    """tessellation.pairs_within (k-d tree against the Lees-Edwards images)
+    against all N^2 minimum-image distances of io.Box up to the largest
+    accepted rmax, and against freud's neighbour query, at tilts up to the
+    flip (lx/2) and between walls."""
+    from cohesive import tessellation
+    rng = np.random.default_rng(7)
+    lx, ly, n = 14.0, 11.0, 300
+    box = io.Box(-3.0, 2.0, lx, ly, tilt_fraction * lx, periodic_y)
+    x = rng.uniform(-20, 20, n) if periodic_y else rng.uniform(-3, 11, n)
+    y = rng.uniform(-20, 20, n) if periodic_y else rng.uniform(2.0, 13.0, n)
+    frame = make_frame(x, y, np.full(n, 0.5), box)
+    limit = tessellation.pair_limit(box)
+    dx, dy = box.minimum_image(x[None, :] - x[:, None], y[None, :] - y[:, None])
+    dist = np.hypot(dx, dy)
+    # freud's own limit: half the smallest distance between faces of the cell
+    tilt = abs(box.xy - np.rint(box.xy / lx) * lx) if periodic_y else 0.0
+    freud_limit = 0.5 * min(ly, lx * ly / math.hypot(ly, tilt)) if periodic_y else 0.5 * lx
+    for rmax in (1.3, 0.7 * limit, 0.999 * limit):
+        i, j, r = tessellation.pairs_within(frame, rmax)
+        got = sorted(zip(i.tolist(), j.tolist()))
+        expect = np.argwhere((dist < rmax) & ~np.eye(n, dtype=bool))
+        assert got == sorted(map(tuple, expect.tolist()))
+        assert np.allclose(r, dist[i, j], rtol=0, atol=1e-12)
+        if rmax + 1e-4 < freud_limit:
+            assert got == freud_pairs(frame, rmax), rmax
+    with pytest.raises(ValueError, match="minimum image"):
+        tessellation.pairs_within(frame, 1.001 * limit)
+    # a frame whose cell shrank below rmax gives the pairs it can
+    i, j, r = tessellation.pairs_up_to(frame, 2 * limit)
+    assert r.max() < limit and len(r) > 0
+    assert tessellation.default_rmax(box) == pytest.approx(min(10.0, 0.9 * limit))
+
+
+@pytest.mark.parametrize("tilt", [0.0, 3.7, -5.9])
+def test_radical_cells_equal_lammps_compute_voronoi_radius(tilt, tmp_path):
+    """The project's power diagram (tessellation.radical_cell_areas) against
+    LAMMPS's ``compute voronoi/atom radius`` (voro++, in the wheel) on the
+    same tilted 2D periodic frame of polydisperse, overlapping disks: every
+    cell area to 1e-9 of the mean cell (they agree to round-off, ~1e-11)."""
+    rng = np.random.default_rng(3)
+    n, lx, ly = 120, 12.0, 10.0
+    fx, fy = rng.uniform(0, 1, n), rng.uniform(0, 1, n)
+    y, x = fy * ly, fx * lx + fy * tilt
+    r = rng.uniform(0.4, 0.6, n)
+    rows = "".join(f"{k + 1} 1 {2 * r[k]:.15g} 1 {x[k]:.15g} {y[k]:.15g} 0\n" for k in range(n))
+    (tmp_path / "data.vor").write_text(
+        f"tilted frame\n\n{n} atoms\n1 atom types\n0 {lx} xlo xhi\n0 {ly} ylo yhi\n"
+        f"-0.5 0.5 zlo zhi\n{tilt} 0 0 xy xz yz\n\nAtoms # sphere\n\n{rows}")
+    run_lammps("dimension 2\nunits lj\natom_style sphere\nboundary p p p\n"
+               "read_data data.vor\ncomm_modify cutoff 6\nvariable r atom radius\n"
+               "compute v all voronoi/atom radius v_r\n"
+               "dump d all custom 1 vor.dump id x y radius c_v[1]\n"
+               "dump_modify d format float %.15g sort id\nrun 0\n", tmp_path)
+    d = np.loadtxt(tmp_path / "vor.dump", skiprows=9)
+    frame = make_frame(d[:, 1], d[:, 2], d[:, 3], io.Box(0.0, 0.0, lx, ly, tilt))
+    areas = ms.radical_cell_areas(frame)
+    assert d[:, 4].sum() == pytest.approx(lx * ly, rel=1e-12)
+    assert np.max(np.abs(areas - d[:, 4])) < 1e-9 * d[:, 4].mean()

@@ -378,11 +378,16 @@ def test_real_eq81_equals_direct_mu_star(real_run, real_contacts, real_result):
         assert 0.5 < ang["mu_star_normal"] / ang["mu_star"] < 0.95
         assert ang["mu_star_normal_binned"] == pytest.approx(ang["mu_star_normal"], rel=0.01)
     for c in real_contacts[::25]:
-        one = network.angular_distributions(c)["mu_star"]
+        one = network.angular_distributions(c, weight="branch")["mu_star"]
         assert one == pytest.approx(network.mu_star_direct(c)["mu_star"], rel=1e-9)
     assert real_result["mu_star"] == pytest.approx(mu)
     assert real_result["mu_star_eq81"] == pytest.approx(
         real_result["mu_star_normal"] + real_result["mu_star_tangential"])
+    # the paper's plain forces by default (issue 15), both weightings kept
+    assert real_result["weight"] == "force"
+    assert real_result["mu_star_eq81"] == real_result["mu_star_eq81_force"]
+    branch = network.angular_distributions(real_contacts, weight="branch")
+    assert real_result["mu_star_eq81_branch"] == pytest.approx(branch["mu_star"], rel=1e-12)
 
 
 def test_real_direct_mu_star_and_Z_agree_with_the_deck_summary(real_run, real_result):

@@ -10,8 +10,6 @@ network.json, chute_profiles.json)."""
 
 from __future__ import annotations
 
-import json
-import math
 import time
 from pathlib import Path
 
@@ -23,14 +21,9 @@ KEYS = {
                  "localisation_D_excess", "shear_rate_max", "localised"),
     "microstructure": ("delta_nu", "ell_nu", "ell_p", "eps_p", "ell_v"),
     "network": ("mu_star_normal", "mu_star_tangential", "mu_star_fabric", "mu_star_eq81",
+                "mu_star_eq81_force", "mu_star_eq81_branch",
                 "sliding_fraction", "std_N_over_Nc", "h_star", "h_star_eq44"),
 }
-
-
-def _clean(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def analyze_run(run_dir: str | Path, figures: bool = True, progress: bool = True,
@@ -71,14 +64,14 @@ def analyze_run(run_dir: str | Path, figures: bool = True, progress: bool = True
         net = network.analyze(run_dir, progress=progress)
         if figures:
             network.make_figures(net, run_dir)
-        (run_dir / "network.json").write_text(json.dumps(network._json_safe(net), indent=1))
+        io.write_json(run_dir / "network.json", net)
         result["seconds"]["network"] = time.perf_counter() - t0
         for family, data in (("rheology", rheo), ("microstructure", micro), ("network", net)):
             for key in KEYS[family]:
                 if key in data:
-                    result[key] = _clean(data[key])
+                    result[key] = data[key]
                     if key + "_err" in data:
-                        result[key + "_err"] = _clean(data[key + "_err"])
+                        result[key + "_err"] = data[key + "_err"]
         if figures:
             t0 = time.perf_counter()
             import matplotlib
@@ -93,28 +86,24 @@ def analyze_run(run_dir: str | Path, figures: bool = True, progress: bool = True
         result["deck"] = {k: summary.get(k) for k in ("mu_star", "mu_star_err", "nu", "nu_err",
                                                       "Z", "Z_err")}
     result["seconds"]["total"] = sum(result["seconds"].values())
-    (run_dir / "analysis.json").write_text(json.dumps(result, indent=1))
+    io.write_json(run_dir / "analysis.json", result)
     return result
 
 
 def register_cli(subparsers) -> None:
-    p = subparsers.add_parser("analyze", help="every analysis of a run directory -> analysis.json")
-    p.add_argument("run_dir")
-    p.add_argument("--frames", type=int, default=None,
+    from .clitools import add_run_dirs, add_subcommand, per_run, positive_int
+    p = add_subcommand(subparsers, "analyze",
+                       help="every analysis of run directories -> RUN_DIR/analysis.json")
+    add_run_dirs(p)
+    p.add_argument("--frames", type=positive_int, default=None, metavar="N",
                    help="at most N atom frames for the spatial microstructure indicators")
     p.add_argument("--no-figures", action="store_true")
-    p.add_argument("--quiet", action="store_true", help="no progress bars")
-    p.set_defaults(func=_cmd_analyze)
+    p.set_defaults(func=per_run(_cmd_analyze))
 
 
 def _cmd_analyze(args) -> int:
-    import sys
-    try:
-        r = analyze_run(args.run_dir, figures=not args.no_figures, progress=not args.quiet,
-                        frames=args.frames)
-    except (ValueError, OSError) as err:
-        print(f"cohesive analyze: error: {err}", file=sys.stderr)
-        return 2
+    r = analyze_run(args.run_dir, figures=not args.no_figures, progress=not args.quiet,
+                    frames=args.frames)
     shown = {k: v for k, v in r.items() if isinstance(v, (int, float)) and v is not None}
     width = max(len(k) for k in shown) if shown else 0
     for k, v in shown.items():

@@ -27,7 +27,6 @@ layer, nu_bulk the mean nu over its middle half; depth z = y_s - y.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -317,8 +316,10 @@ def plot_fig10(points: list[dict], law: dict, path: str | Path,
 
 
 def register_cli(subparsers) -> None:
-    p = subparsers.add_parser("chute", help="depth profiles and local law of chute runs")
-    p.add_argument("run_dirs", nargs="+", help="chute run directories")
+    from .clitools import add_run_dirs, add_subcommand
+    p = add_subcommand(subparsers, "chute", help="depth profiles and local law of chute runs",
+                       jobs_help="chute runs analysed at a time (default 1)")
+    add_run_dirs(p, "chute run directories")
     p.add_argument("--shear", nargs="*", default=[],
                    help="plane-shear run directories for the Fig. 10 comparison")
     p.add_argument("--dy", type=float, default=1.0, help="layer thickness (d)")
@@ -329,10 +330,30 @@ def register_cli(subparsers) -> None:
     p.set_defaults(func=_cmd_chute)
 
 
+def _chute_one(job: tuple) -> "ChuteResult":
+    """Worker of ``cohesive chute --jobs``: one run's analysis."""
+    run, dy, plugrate, progress = job
+    return analyze_run(run, dy=dy, plugrate=plugrate, progress=progress)
+
+
 def _cmd_chute(args) -> int:
+    from .clitools import require_run_dir
+    if not args.dy > 0:
+        raise ValueError(f"--dy {args.dy}: the layer thickness must be > 0 (in d)")
+    if args.plugrate is not None and not args.plugrate > 0:
+        raise ValueError(f"--plugrate {args.plugrate}: must be > 0 (in v_s/H)")
+    for run in list(args.run_dirs) + list(args.shear):
+        require_run_dir(run)
+    jobs = [(run, args.dy, args.plugrate, not args.quiet and args.jobs == 1)
+            for run in args.run_dirs]
+    if args.jobs > 1 and len(jobs) > 1:
+        from concurrent.futures import ProcessPoolExecutor
+        with ProcessPoolExecutor(max_workers=min(args.jobs, len(jobs))) as pool:
+            results = list(pool.map(_chute_one, jobs))
+    else:
+        results = [_chute_one(job) for job in jobs]
     points = []
-    for run in args.run_dirs:
-        result = analyze_run(run, dy=args.dy, plugrate=args.plugrate, progress=True)
+    for run, result in zip(args.run_dirs, results):
         out = Path(run)
         plot_profiles(result, out / "fig8_chute_profiles.png")
         data = result.summary()
@@ -340,7 +361,7 @@ def _cmd_chute(args) -> int:
         data["P_h"] = result.P_h.tolist()
         data["tau_h"] = result.tau_h.tolist()
         data["I"] = np.nan_to_num(result.inertial, nan=-1).tolist()
-        (out / "chute_profiles.json").write_text(json.dumps(data, indent=1))
+        io.write_json(out / "chute_profiles.json", data)
         points.append(local_law(result))
         print(f"{run}: theta = {result.theta}  Bog = {result.Bog}  plug = "
               f"{result.plug_thickness:.1f} d  tau/s_yy = {data['tau_over_syy']:.4f} "
@@ -352,7 +373,7 @@ def _cmd_chute(args) -> int:
     comparison = compare_fig10(points, law)
     comparison["plane_shear_law"] = {str(k): v for k, v in law.items()}
     comparison["chute_points"] = [{k: v.tolist() for k, v in p.items()} for p in points]
-    (out / "fig10_comparison.json").write_text(json.dumps(comparison, indent=1))
+    io.write_json(out / "fig10_comparison.json", comparison)
     plot_fig10(points, law, out / "fig10_chute_vs_plane_shear.png")
     print(f"Fig. 10: {comparison['compared']} of {comparison['points']} chute layers compared, "
           f"mean deviation {comparison['mean_deviation']}")

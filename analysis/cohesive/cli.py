@@ -5,27 +5,31 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 from . import __version__
-from .summary import SummaryError, format_summary, read_summary
+from .clitools import (INSTALL_HINT, add_run_dirs, add_subcommand, optional_dependency,
+                       per_run, run_command)
+from .summary import format_summary, read_summary
 
 
 def _cmd_summary(args: argparse.Namespace) -> int:
-    try:
-        data = read_summary(args.run_dir)
-    except SummaryError as err:
-        print(f"cohesive summary: error: {err}", file=sys.stderr)
-        return 2
+    data = read_summary(args.run_dir)
+    if len(args.run_dirs) > 1 and not args.json:
+        print(f"== {args.run_dir}")
     if args.json:
         print(json.dumps(data, indent=2))
         return 0
     print(format_summary(data))
     if data.get("geometry") == "biperiodic":
         # localisation (section 5.1: shear bands from eta ~ 100) from the dump
-        from .rheology import LOCALISED_D, localisation
         try:
+            from .rheology import LOCALISED_D, localisation
             loc = localisation(args.run_dir)
+        except ImportError as err:
+            if not optional_dependency(err):
+                raise
+            print(f"shear profile: not measured ({optional_dependency(err)} is not installed: "
+                  f"{INSTALL_HINT})")
         except (ValueError, OSError) as err:
             print(f"shear profile: not measured ({err})")
         else:
@@ -44,10 +48,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("summary", help="print the summary of a run directory")
-    p.add_argument("run_dir", help="folder given to the deck as -var out")
+    p = add_subcommand(sub, "summary", help="print the summary of run directories")
+    add_run_dirs(p)
     p.add_argument("--json", action="store_true", help="print the raw JSON")
-    p.set_defaults(func=_cmd_summary)
+    p.set_defaults(func=per_run(_cmd_summary))
 
     # the analysis families: each module adds its own subcommands
     from . import (analyze, chute, microstructure, network, pictures, reproduce, rheology,
@@ -60,7 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    return args.func(args)
+    return run_command(f"cohesive {args.command}", args.func, args)
 
 
 if __name__ == "__main__":

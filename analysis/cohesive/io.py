@@ -18,6 +18,7 @@ MDAnalysis; :func:`iter_frames` is the one place that touches the reader.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
@@ -55,14 +56,20 @@ class Box:
         dx -= np.rint(dx / self.lx) * self.lx
         return dx, dy
 
-    def wrap(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Positions folded into the primary cell (x follows the tilt)."""
+    def fold_y(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of the positions with y folded into [ylo, ylo + ly) and x
+        shifted by the tilt for every period crossed (Lees-Edwards)."""
         x = np.array(x, dtype=float, copy=True)
         y = np.array(y, dtype=float, copy=True)
         if self.periodic_y:
             k = np.floor((y - self.ylo) / self.ly)
             y -= k * self.ly
             x -= k * self.xy
+        return x, y
+
+    def wrap(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Positions folded into the primary cell (x follows the tilt)."""
+        x, y = self.fold_y(x, y)
         s = (y - self.ylo) / self.ly if self.periodic_y else 0.0
         x -= np.floor((x - self.xlo - s * self.xy) / self.lx) * self.lx
         return x, y
@@ -242,12 +249,42 @@ def read_run(run_dir: str | Path) -> dict:
     return {k: (float("nan") if v is None and k.endswith("_err") else v) for k, v in data.items()}
 
 
+def json_safe(obj):
+    """``obj`` with numpy scalars and arrays as Python numbers and lists and
+    NaN / inf as None (JSON has no NaN: ``json.dumps`` would write the
+    invalid token ``NaN``)."""
+    if isinstance(obj, dict):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return json_safe(obj.tolist())
+    if isinstance(obj, np.generic):
+        return json_safe(obj.item())
+    if isinstance(obj, Path):
+        return str(obj)
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def write_json(path: str | Path, obj, indent: int = 1) -> Path:
+    """The one JSON writer of the package: ``obj`` through :func:`json_safe`,
+    strict JSON (``allow_nan=False``), a trailing newline."""
+    path = Path(path)
+    path.write_text(json.dumps(json_safe(obj), indent=indent, allow_nan=False) + "\n")
+    return path
+
+
 def read_thermo(path: str | Path) -> list[dict[str, np.ndarray]]:
     """Thermo tables of a LAMMPS log: one dict of numpy columns per run.
 
     A table starts at the header line (first word ``Step``) and ends at the
     ``Loop time`` line; lines that are not all numbers (warnings, prints
-    between thermo lines) are skipped."""
+    between thermo lines) are skipped.  (The wheel's
+    ``lammps.formats.LogFile`` stops with a ValueError on the decks' logs: a
+    line of ``=`` that fix flow/control prints inside a thermo table has no
+    letter, so it takes it for data.)"""
     tables: list[dict[str, np.ndarray]] = []
     header: list[str] | None = None
     rows: list[list[float]] = []

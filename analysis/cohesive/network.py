@@ -33,8 +33,9 @@ only with the branch length in the force intensities (``weight="branch"``:
 cohesive contacts the overlap h = O(h* d) makes |b| and N correlated, and
 <N> is a small difference of large attractive and repulsive forces: at
 eta = 30, h0 = 1e-3 (h* = 0.12) the plain-force version gives 2.4 against
-S/P = 3.9; at eta = 3, h0 = 1e-3 they agree to 1 %.  ``weight="force"`` gives
-the paper's literal definition.
+S/P = 3.9; at eta = 3, h0 = 1e-3 they agree to 1 %.  ``weight="force"``,
+the default, gives the paper's literal definition; :func:`analyze` returns
+both.
 
 The integrals of eq. (8.1) see only the second harmonic of zeta_N and zeta_T,
 which is exactly a sum over the contacts: they are evaluated from the
@@ -60,8 +61,6 @@ import argparse
 import itertools
 import json
 import math
-import sys
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Sequence, Union
@@ -69,6 +68,7 @@ from typing import Iterable, Sequence, Union
 import numpy as np
 
 from . import io as cio
+from .stats import block_error
 
 #: imposed pressure and mean diameter of the decks (inputs/lib/params.in)
 P_DECK = 1.0
@@ -137,30 +137,6 @@ def _pool(frames: Sequence[cio.Contacts]) -> _Pool:
             parts[name].append(np.asarray(getattr(c, name), float))
         parts["sliding"].append(np.asarray(c.sliding, bool))
     return _Pool(nframes=len(frames), **{k: np.concatenate(v) for k, v in parts.items()})
-
-
-def block_error(values: np.ndarray, weights: np.ndarray | None = None,
-                nblocks: int = 10) -> float:
-    """Standard error of a time series of per-frame values by blocking.
-
-    The frames are cut into ``min(nblocks, nframes)`` contiguous blocks (the
-    frames of a dump are correlated, blocks much less); with ``weights`` the
-    series is a ratio sum(values)/sum(weights) per block (``values`` and
-    ``weights`` per-frame sums).  Returns the standard deviation of the block
-    means over sqrt(number of blocks), NaN with fewer than 2 frames."""
-    values = np.asarray(values, float)
-    n = len(values)
-    nb = min(nblocks, n)
-    if nb < 2:
-        return float("nan")
-    edges = np.linspace(0, n, nb + 1).astype(int)
-    num = np.add.reduceat(values, edges[:-1])
-    if weights is None:
-        means = num / np.diff(edges)
-    else:
-        den = np.add.reduceat(np.asarray(weights, float), edges[:-1])
-        means = num / den
-    return float(np.std(means, ddof=1) / math.sqrt(nb))
 
 
 # ---------------------------------------------------------------- stress, eq. (5.1)
@@ -261,13 +237,13 @@ def _harmonic(values: np.ndarray, phi: np.ndarray, norm: float) -> tuple[float, 
 
 
 def angular_distributions(contact_frames: ContactFrames, nbins: int = 36,
-                          weight: str = "branch") -> dict:
+                          weight: str = "force") -> dict:
     """Angular distributions of contacts and forces, and eq. (8.1).
 
-    ``nbins`` bins of phi over [0, pi); ``weight``: "branch" (force
+    ``nbins`` bins of phi over [0, pi); ``weight``: "force" (plain N and T,
+    the paper's literal definition, the default) or "branch" (force
     intensities |b| N/<|b|>, |b| T/<|b|>: eq. (8.1) then equals eq. (5.1)
-    exactly) or "force" (plain N and T, the paper's literal definition); see
-    the module docstring.
+    exactly); see the module docstring.
 
     Returns a dict of arrays over the bins: ``edges``, ``centers``, ``zeta``
     (orientation density, integrates to 1 over [0, pi)), ``mean_N``,
@@ -561,13 +537,15 @@ def check_run(run_dir: str | Path, require_summary: bool = True) -> RunFiles:
 
 # ---------------------------------------------------------------- analysis of a run
 
-def analyze(run_dir: str | Path, nbins: int = 36, bins: int = 50, weight: str = "branch",
+def analyze(run_dir: str | Path, nbins: int = 36, bins: int = 50, weight: str = "force",
             progress: bool = False, keep_frames: bool = False) -> dict:
     """Section 8 analysis of a shear run directory (dumps + summary.json).
 
     Returns a JSON-ready dict: ``mu_star`` (direct, eq. 5.1, <S>/<P> over the
     dump frames), ``mu_star_normal``, ``mu_star_tangential``, ``mu_star_fabric``,
-    ``mu_star_eq81`` (their sum; eq. 8.1 with ``weight``), ``sliding_fraction``,
+    ``mu_star_eq81`` (their sum; eq. 8.1 with ``weight``, by default the
+    paper's plain forces), the same three with each weighting as
+    ``*_force`` and ``*_branch``, ``sliding_fraction``,
     ``std_N_over_Nc`` (N = Ne + Na; over N/<N> if eta = 0), ``Z`` (contacts
     between flowing grains), ``h_star`` (<Ne>/kn/d) and ``h_star_eq44``, ``P``,
     ``S``, each ``*_err`` a blocked standard error over frames; ``summary``
@@ -604,6 +582,18 @@ def analyze(run_dir: str | Path, nbins: int = 36, bins: int = 50, weight: str = 
     ang = angular_distributions(contacts, nbins=nbins, weight=weight)
     pool = _pool(contacts)
     per = _eq81_per_frame(pool, weight)
+    # eq. (8.1) in both weightings (the paper's plain forces, and the branch
+    # weighting that equals eq. (5.1) exactly): their gap is the measure of
+    # the soft-contact correlation of |b| and N (module docstring)
+    both = {}
+    for w in ("force", "branch"):
+        a_w = ang if w == weight else angular_distributions(contacts, nbins=nbins, weight=w)
+        p_w = per if w == weight else _eq81_per_frame(pool, w)
+        both.update({
+            f"mu_star_eq81_{w}": a_w["mu_star"],
+            f"mu_star_eq81_{w}_err": block_error(p_w["normal"] + p_w["tangential"], p_w["den"]),
+            f"mu_star_normal_{w}": a_w["mu_star_normal"],
+            f"mu_star_tangential_{w}": a_w["mu_star_tangential"]})
     dist = normal_force_distribution(contacts, Nc, bins=bins)
     cnt = np.bincount(pool.frame, minlength=nframes).astype(float)
     slide = np.bincount(pool.frame, pool.sliding.astype(float), minlength=nframes)
@@ -623,6 +613,7 @@ def analyze(run_dir: str | Path, nbins: int = 36, bins: int = 50, weight: str = 
         "mu_star_eq81": ang["mu_star"],
         "mu_star_eq81_err": block_error(per["normal"] + per["tangential"], per["den"]),
         "mu_star_normal_fraction": ang["mu_star_normal"] / ang["mu_star"] if ang["mu_star"] else None,
+        **both,
         "anisotropy": {k: ang[k] for k in ("a_c", "theta_c", "a_N", "theta_N", "a_T", "theta_T")},
         "sliding_fraction": float(slide.sum() / cnt.sum()) if cnt.sum() else 0.0,
         "sliding_fraction_err": block_error(slide, cnt) if cnt.sum() else float("nan"),
@@ -646,18 +637,6 @@ def analyze(run_dir: str | Path, nbins: int = 36, bins: int = 50, weight: str = 
                                 "S": S_f.tolist(), "Z": Z.tolist(),
                                 "std_N_over_Nc": dist["std_frames"].tolist()}
     return out
-
-
-def _json_safe(obj):
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, np.generic):
-        return _json_safe(obj.item())
-    return obj
 
 
 # ---------------------------------------------------------------- figures
@@ -731,15 +710,14 @@ def make_figures(result: dict, out_dir: str | Path) -> list[Path]:
 # ---------------------------------------------------------------- command line
 
 def _cmd_network(args: argparse.Namespace) -> int:
-    try:
-        result = analyze(args.run_dir, nbins=args.nbins, bins=args.bins, weight=args.weight,
-                         progress=not args.no_progress)
-    except ValueError as err:
-        print(f"cohesive network: error: {err}", file=sys.stderr)
-        return 2
+    for flag in ("nbins", "bins"):
+        if getattr(args, flag) < 2:
+            raise ValueError(f"--{flag} {getattr(args, flag)}: need at least 2")
+    result = analyze(args.run_dir, nbins=args.nbins, bins=args.bins, weight=args.weight,
+                     progress=not args.quiet)
     run_dir = Path(args.run_dir)
     out = run_dir / "network.json"
-    out.write_text(json.dumps(_json_safe(result), indent=2) + "\n")
+    cio.write_json(out, result, indent=2)
     written = [out]
     if not args.no_figures:
         written += make_figures(result, run_dir)
@@ -757,17 +735,19 @@ def _cmd_network(args: argparse.Namespace) -> int:
 def register_cli(subparsers) -> argparse.ArgumentParser:
     """Add ``network RUN_DIR`` to an argparse subparsers object: writes
     RUN_DIR/network.json and the fig14/fig16/fig17 PNGs."""
-    p = subparsers.add_parser(
-        "network", help="contact network of a run (section 8): network.json and figures")
-    p.add_argument("run_dir", help="run directory (dumps and summary.json)")
+    from .clitools import add_run_dirs, add_subcommand, per_run
+    p = add_subcommand(
+        subparsers, "network", help="contact network of runs (section 8): network.json and figures")
+    add_run_dirs(p)
     p.add_argument("--nbins", type=int, default=36, help="orientation bins over [0, pi)")
     p.add_argument("--bins", type=int, default=50, help="bins of the N/Nc histogram")
-    p.add_argument("--weight", choices=("branch", "force"), default="branch",
-                   help="force intensities of eq. 8.1: branch-length weighted (exact) "
-                        "or plain forces (the paper's)")
+    p.add_argument("--weight", choices=("force", "branch"), default="force",
+                   help="force intensities of eq. 8.1: plain forces (the paper's, default) or "
+                        "branch-length weighted (equal to eq. 5.1 exactly); network.json "
+                        "holds both as mu_star_eq81_force / mu_star_eq81_branch")
     p.add_argument("--no-figures", action="store_true", help="only network.json")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=_cmd_network)
+    p.add_argument("--no-progress", dest="quiet", action="store_true", help=argparse.SUPPRESS)
+    p.set_defaults(func=per_run(_cmd_network))
     return p
 
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import shutil
 import subprocess
-import sys
 import tempfile
 from pathlib import Path
 from typing import Sequence
@@ -362,41 +361,36 @@ def _cmd_picture(args: argparse.Namespace) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     run_dir = Path(args.run_dir)
-    try:
-        frame, contacts = load_frame(run_dir, args.frame)
-        values = None
-        color = args.color
-        if color == "nu_local":
-            if args.values:
-                values = np.load(args.values)
-            else:
-                try:   # the radical tessellation of section 7.2, if that module is there
-                    from .microstructure import local_solid_fraction
-                except ImportError:
-                    raise ValueError("--color nu_local needs --values FILE.npy (per-grain "
-                                     "values in id order)") from None
-                values = local_solid_fraction(frame)
-        if color == "contacts" and contacts is None:
-            raise ValueError(f"{run_dir}: no contacts for step {frame.step}")
-        out = Path(args.out) if args.out else run_dir / "fig5_snapshot.png"
-        fig = draw_frame(frame, contacts, None if color == "none" else color, out,
-                         values=values, gdot=_shear_rate(run_dir),
-                         forces=not args.no_forces)
-        plt.close(fig)
-    except (ValueError, OSError) as err:
-        print(f"cohesive picture: error: {err}", file=sys.stderr)
-        return 2
+    frame, contacts = load_frame(run_dir, args.frame)
+    values = None
+    color = args.color
+    if color == "nu_local":
+        if args.values:
+            values = np.load(args.values)
+        else:
+            try:   # the radical tessellation of section 7.2, if that module is there
+                from .tessellation import local_solid_fraction
+            except ImportError:
+                raise ValueError("--color nu_local needs --values FILE.npy (per-grain "
+                                 "values in id order)") from None
+            values = local_solid_fraction(frame)
+    if color == "contacts" and contacts is None:
+        raise ValueError(f"{run_dir}: no contacts for step {frame.step}")
+    out = Path(args.out) if args.out else run_dir / "fig5_snapshot.png"
+    fig = draw_frame(frame, contacts, None if color == "none" else color, out,
+                     values=values, gdot=_shear_rate(run_dir), forces=not args.no_forces)
+    plt.close(fig)
     print(f"wrote {out}")
     return 0
 
 
 def _cmd_movie(args: argparse.Namespace) -> int:
+    from .clitools import CliError
     try:
         out = movie(args.run_dir, args.out, None if args.color == "none" else args.color,
                     fps=args.fps, every=args.every, forces=not args.no_forces)
-    except (RuntimeError, ValueError, OSError) as err:
-        print(f"cohesive movie: error: {err}", file=sys.stderr)
-        return 2
+    except RuntimeError as err:          # ffmpeg missing or failing
+        raise CliError(str(err)) from None
     print(f"wrote {out}")
     return 0
 
@@ -404,8 +398,10 @@ def _cmd_movie(args: argparse.Namespace) -> int:
 def register_cli(subparsers) -> None:
     """Add ``picture RUN_DIR [--frame K] [--color ...]`` (writes
     RUN_DIR/fig5_snapshot.png) and ``movie RUN_DIR`` to argparse subparsers."""
-    p = subparsers.add_parser("picture", help="picture of a frame (Fig. 5): fig5_snapshot.png")
-    p.add_argument("run_dir", help="run directory (dump.atoms.lammpstrj, dump.contacts)")
+    from .clitools import add_run_dirs, add_subcommand, per_run, positive_int
+    p = add_subcommand(subparsers, "picture",
+                       help="picture of a frame (Fig. 5): RUN_DIR/fig5_snapshot.png")
+    add_run_dirs(p, "run directories (dump.atoms.lammpstrj, dump.contacts)")
     p.add_argument("--frame", type=int, default=-1, help="dump frame (default: last)")
     p.add_argument("--color", choices=COLOR_CHOICES, default="contacts",
                    help="grain colour (nu_local needs --values)")
@@ -413,17 +409,17 @@ def register_cli(subparsers) -> None:
                    "nu_local (default: cohesive.microstructure.local_solid_fraction)")
     p.add_argument("--out", help="PNG to write (default RUN_DIR/fig5_snapshot.png)")
     p.add_argument("--no-forces", action="store_true", help="no force network")
-    p.set_defaults(func=_cmd_picture)
+    p.set_defaults(func=per_run(_cmd_picture, needs=()))   # a dump alone will do
 
-    m = subparsers.add_parser("movie", help="mp4 of a run (needs ffmpeg)")
-    m.add_argument("run_dir")
+    m = add_subcommand(subparsers, "movie", help="mp4 of runs (needs ffmpeg)")
+    add_run_dirs(m)
     m.add_argument("--out", help="mp4 to write (default RUN_DIR/movie.mp4)")
     m.add_argument("--color", choices=("velocity_fluctuation", "contacts", "none"),
                    default="velocity_fluctuation")
-    m.add_argument("--fps", type=int, default=10)
-    m.add_argument("--every", type=int, default=1, help="use every k-th frame")
+    m.add_argument("--fps", type=positive_int, default=10)
+    m.add_argument("--every", type=positive_int, default=1, help="use every k-th frame")
     m.add_argument("--no-forces", action="store_true")
-    m.set_defaults(func=_cmd_movie)
+    m.set_defaults(func=per_run(_cmd_movie, needs=()))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .io import Box, Contacts, Frame
+from .stats import mean_error
 
 
 def _below_area(t: np.ndarray, r: np.ndarray) -> np.ndarray:
@@ -234,8 +235,7 @@ def layer_profiles(frames, contact_frames=None, dy: float = 1.0,
         raise ValueError("no frames to average")
     stack = {k: np.array(v) for k, v in sums.items()}
     mean = {k: v.mean(axis=0) for k, v in stack.items()}
-    err = {k: (v.std(axis=0, ddof=1) / np.sqrt(count) if count > 1 else np.zeros_like(v[0]))
-           for k, v in stack.items()}
+    err = {k: mean_error(v) for k, v in stack.items()}     # NaN for a single frame
     dy_arr = np.diff(edges)
     centres = centres_sum / count
     mass = mean["mass"]
@@ -243,8 +243,7 @@ def layer_profiles(frames, contact_frames=None, dy: float = 1.0,
     gdot = np.gradient(vx, centres) if len(centres) > 1 else np.zeros_like(vx)
     per_frame_v = np.where(stack["mass"] > 0, stack["px"] / np.where(stack["mass"] > 0,
                                                                      stack["mass"], 1.0), np.nan)
-    err["vx"] = (np.nanstd(per_frame_v, axis=0, ddof=1) / np.sqrt(count) if count > 1
-                 else np.zeros_like(vx))
+    err["vx"] = mean_error(per_frame_v)
     err["nu"] = err["area"]
     return Profiles(centres, float(dy_arr[0]), float(length), count, mean["area"], vx, gdot,
                     mean["sxx"], mean["syy"], mean["sxy"], mean["kxx"], mean["kyy"],

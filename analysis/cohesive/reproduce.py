@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import rheology
+from . import io, rheology
 from .sweep import CampaignError, load_campaign
 
 MU_DEFAULT = 0.4
@@ -493,14 +493,17 @@ def reproduce(campaign: str | Path, results: str | Path | None = None,
     result = {"campaign": camp.name, "rows": len(rows), "fits": fits, "fig4": result_fig4,
               "alpha_fit": fit_alpha(fits), "chute_vs_shear": chute_cmp, "checks": checks,
               "figures": figures}
-    (out / "reproduction.json").write_text(json.dumps(result, indent=1, default=float))
+    io.write_json(out / "reproduction.json", result)
     (out / "reproduction.md").write_text(markdown(checks))
     return result
 
 
 def register_cli(subparsers) -> None:
-    p = subparsers.add_parser("figures", help="the paper's figures and comparison table "
-                                              "from a campaign's results")
+    from .clitools import add_subcommand
+    p = add_subcommand(subparsers, "figures", help="the paper's figures and comparison table "
+                                                   "from a campaign's results",
+                       jobs_help="accepted for uniformity: the figures read the committed "
+                                 "tables and run nothing")
     p.add_argument("campaign", help="campaign file (TOML)")
     p.add_argument("--results", default=None)
     p.add_argument("--inputs", default=None)
@@ -508,12 +511,7 @@ def register_cli(subparsers) -> None:
 
 
 def _cmd_figures(args) -> int:
-    import sys
-    try:
-        res = reproduce(args.campaign, args.results, args.inputs)
-    except (CampaignError, ValueError, OSError) as err:
-        print(f"cohesive figures: error: {err}", file=sys.stderr)
-        return 2
+    res = reproduce(args.campaign, args.results, args.inputs)
     print(markdown(res["checks"]))
     agree = sum(c["verdict"] == "agrees" for c in res["checks"])
     folder = load_campaign(args.campaign, args.results, args.inputs).root / "figures"

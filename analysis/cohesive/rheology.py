@@ -18,14 +18,14 @@ from the covariance scaled by the reduced chi^2 when it exceeds 1.
 
 from __future__ import annotations
 
-import json
 import warnings
 from pathlib import Path
 
 import numpy as np
 
 from . import io
-from .network import block_error, check_run, pressure_shear, stress_from_contacts
+from .network import check_run, pressure_shear, stress_from_contacts
+from .stats import block_error, mean_error
 from .profiles import layer_profiles
 
 
@@ -136,8 +136,7 @@ def localisation(run_dir: str | Path, progress: bool = False) -> dict:
     excess = np.sqrt(np.maximum(D2 - np.array(noise) ** 2, 0.0))
     D_excess = float(np.mean(excess))
     return {"localisation_D": float(np.mean(D)),
-            "localisation_D_err": float(np.std(D, ddof=1) / np.sqrt(len(D))) if len(D) > 1
-            else float("nan"),
+            "localisation_D_err": mean_error(D),
             "localisation_D_noise": float(np.mean(noise)),
             "localisation_D_excess": D_excess,
             "shear_rate_max": float(np.mean(rate)), "localised": bool(D_excess > LOCALISED_D),
@@ -151,11 +150,12 @@ def fit_linear(x: np.ndarray, y: np.ndarray, err: np.ndarray | None = None) -> d
     y = np.asarray(y, float)
     if len(x) < 2:
         raise ValueError("a linear fit needs at least 2 points")
-    w = np.ones_like(x) if err is None else 1.0 / np.maximum(np.asarray(err, float), 1e-12) ** 2
-    A = np.column_stack([np.ones_like(x), x])
-    cov = np.linalg.inv(A.T @ (A * w[:, None]))
-    coef = cov @ (A.T @ (w * y))
-    resid = y - A @ coef
+    inv_err = None if err is None else 1.0 / np.maximum(np.asarray(err, float), 1e-12)
+    # numpy's weighted fit (w = 1/sigma) and its covariance (A^T W A)^-1
+    slope_first, cov = np.polyfit(x, y, 1, w=inv_err, cov="unscaled")
+    coef, cov = slope_first[::-1], cov[::-1, ::-1]
+    w = np.ones_like(x) if inv_err is None else inv_err ** 2
+    resid = y - (coef[0] + coef[1] * x)
     dof = len(x) - 2
     chi2 = float(np.sum(w * resid ** 2) / dof) if dof > 0 else float("nan")
     if err is None and dof > 0:
@@ -305,37 +305,48 @@ def analyze(run_dir: str | Path, dy: float = 1.0, figures: bool = True,
     if figures:
         plot_time_series(ts, run_dir / "rheology_time_series.png")
         plot_profiles(prof, run_dir / "fig4_profiles.png")
-    (run_dir / "rheology.json").write_text(json.dumps(result, indent=1))
+    io.write_json(run_dir / "rheology.json", result)
     return result
 
 
 def register_cli(subparsers) -> None:
-    p = subparsers.add_parser("rheology", help="mu*, nu, Z over time and profiles of a shear run")
-    p.add_argument("run_dir")
+    from .clitools import add_run_dirs, add_subcommand, per_run
+    p = add_subcommand(subparsers, "rheology",
+                       help="mu*, nu, Z over time and profiles of shear runs")
+    add_run_dirs(p)
     p.add_argument("--dy", type=float, default=1.0, help="layer thickness of the profiles (d)")
     p.add_argument("--no-figures", action="store_true")
-    p.set_defaults(func=_cmd_rheology)
-    p = subparsers.add_parser("fit", help="mu*(I) and nu(I) fits over a set of shear runs")
-    p.add_argument("run_dirs", nargs="+")
+    p.set_defaults(func=per_run(_cmd_rheology))
+    p = add_subcommand(subparsers, "fit", help="mu*(I) and nu(I) fits over a set of shear runs",
+                       jobs_help="accepted for uniformity: the fit reads only the summaries")
+    p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
     p.add_argument("--out", default=".", help="folder for fits.json, fig6, fig7 and fig7 data")
     p.add_argument("--local-I", action="store_true", help="fit against the measured I_local")
     p.set_defaults(func=_cmd_fit)
 
 
 def _cmd_rheology(args) -> int:
-    r = analyze(args.run_dir, dy=args.dy, figures=not args.no_figures, progress=True)
+    if not args.dy > 0:
+        raise ValueError(f"--dy {args.dy}: the layer thickness must be > 0 (in d)")
+    r = analyze(args.run_dir, dy=args.dy, figures=not args.no_figures, progress=not args.quiet)
     print(f"mu* = {r['mu_star']:.4f} +/- {r['mu_star_err']:.4f}   nu = {r['nu']:.4f} +/- "
           f"{r['nu_err']:.4f}   Z = {r['Z']:.3f} +/- {r['Z_err']:.3f}")
     return 0
 
 
 def _cmd_fit(args) -> int:
-    summaries = [io.read_run(d) for d in args.run_dirs]
+    from .clitools import require_run_dir
+    summaries = [io.read_run(require_run_dir(d)) for d in args.run_dirs]
     fits = constitutive_fits(summaries, use_local_I=args.local_I)
+    if not fits:
+        etas = sorted({float(s["eta"]) for s in summaries})
+        raise ValueError(f"no fit: a line in I needs runs at 2 or more I values at one eta; "
+                         f"the {len(summaries)} run(s) given have eta = "
+                         + ", ".join(f"{e:g}" for e in etas) + " with one I each")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "fits.json").write_text(json.dumps(fits, indent=1))
-    (out / "fig7_mu_of_nu.json").write_text(json.dumps(mu_of_nu(summaries), indent=1))
+    io.write_json(out / "fits.json", fits)
+    io.write_json(out / "fig7_mu_of_nu.json", mu_of_nu(summaries))
     plot_fits(summaries, fits, out)
     for key, f in fits.items():
         print(f"eta = {key:>5}: mu* = {f['mu_min']:.3f}(+/-{f['mu_min_err']:.3f}) + "

@@ -41,7 +41,6 @@ the done points into ``table.csv`` and ``table.json``.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import itertools
 import json
@@ -57,6 +56,8 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from .io import write_json
 
 DECKS = {"shear": "shear.in", "walls": "shear_walls.in", "chute": "chute.in"}
 #: decks whose runs checkpoint and resume (the chute deck does not, yet)
@@ -510,7 +511,7 @@ def run_point(camp: Campaign, point: Point, launcher: str = "auto", lmp: str | N
     params = point.params()
     if start is not None:
         params["start"] = start
-    (point.run_dir / "params.json").write_text(json.dumps(params, indent=1))
+    write_json(point.run_dir / "params.json", params)
     seconds = 0.0
     try:
         if st in ("new", "resumable", "failed"):
@@ -543,7 +544,7 @@ def run_point(camp: Campaign, point: Point, launcher: str = "auto", lmp: str | N
             timing = {"lmp_seconds": seconds, "resumed": resume}
             if start is not None:
                 timing.update({"from": start["from"], "start": start["note"]})
-            (point.run_dir / "timing.json").write_text(json.dumps(timing))
+            write_json(point.run_dir / "timing.json", timing)
     except BaseException:
         if on_run_end is not None:
             on_run_end(False)
@@ -770,7 +771,7 @@ def write_table(camp: Campaign, rows: list[dict]) -> Path:
     camp.root.mkdir(parents=True, exist_ok=True)
     order = {p.ident: k for k, p in enumerate(camp.points)}
     rows = sorted(rows, key=lambda r: order.get(f"{r['sweep']}/{r['key']}", 1 << 30))
-    (camp.root / "table.json").write_text(json.dumps(rows, indent=1))
+    write_json(camp.root / "table.json", rows)
     columns: list[str] = []
     for r in rows:
         columns += [c for c in r if c not in columns]
@@ -1045,7 +1046,7 @@ def _cmd_compare(args) -> int:
         return 2
     res = compare_campaigns(a, b, args.sigmas)
     if args.json:
-        Path(args.json).write_text(json.dumps(res, indent=1))
+        write_json(args.json, res)
     print(format_comparison(res, (str(args.a), str(args.b))))
     return 0
 
@@ -1054,8 +1055,11 @@ def _cmd_compare(args) -> int:
 
 
 def register_cli(subparsers) -> None:
-    p = subparsers.add_parser(
-        "sweep", help="run a campaign's grid: local in parallel, or a Slurm job array")
+    from .clitools import add_subcommand
+    p = add_subcommand(
+        subparsers, "sweep", help="run a campaign's grid: local in parallel, or a Slurm job array",
+        jobs_help="points at once in local mode (default: the cores)",
+        jobs_default=os.cpu_count() or 1)
     p.add_argument("campaign", help="campaign file (TOML), e.g. inputs/campaigns/reduced.toml")
     p.add_argument("--results", default=None,
                    help="results folder (default: the file's 'results', else ./results)")
@@ -1068,15 +1072,14 @@ def register_cli(subparsers) -> None:
     mode.add_argument("--point", metavar="SWEEP/KEY", help="run one point (a Slurm task)")
     mode.add_argument("--list", action="store_true", help="list the points and their status")
     p.add_argument("--sweep", default=None, help="only this sweep of the campaign")
-    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                   help="points at once in local mode (default: the cores)")
     p.add_argument("--launcher", default="auto", choices=("auto", "none", "mpirun", "srun"),
                    help="MPI launcher of lmp (auto: mpirun when np > 1)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
 
-    p = subparsers.add_parser(
-        "sweep-compare", help="two campaigns point by point: strains, wall time, agreement")
+    p = add_subcommand(
+        subparsers, "sweep-compare",
+        help="two campaigns point by point: strains, wall time, agreement",
+        jobs_help="accepted for uniformity: the comparison reads two tables")
     p.add_argument("a", help="reference campaign (e.g. fixed strain, random gas): a campaign "
                    "file, its results folder, or its table.json / table.csv")
     p.add_argument("b", help="the campaign compared (e.g. target error with continuation)")
