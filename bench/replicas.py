@@ -208,6 +208,21 @@ def default_error(u: np.ndarray) -> float:
     return max(e) if e else float("nan")
 
 
+def ar1_batch_means(u: np.ndarray, nb: int = 8) -> float:
+    """Batch means corrected for the correlation of neighbouring batches: the
+    variance of the mean s_b^2/nb times (1 + rho)/(1 - rho), rho the lag-1
+    correlation of the nb batch means (0 if negative), the AR(1) form of a
+    slow mode that one batch does not outlast (a candidate default: not in
+    fix flow/control yet)."""
+    n = len(u) // nb
+    if n < 1 or nb < 3:
+        return float("nan")
+    m = np.asarray(u[len(u) - n * nb:], float).reshape(nb, n).mean(axis=1)
+    dm = m - m.mean()
+    rho = min(max(0.0, float(np.dot(dm[:-1], dm[1:]) / np.dot(dm, dm))), 0.9)
+    return float(np.sqrt(m.var(ddof=1) / nb * (1 + rho) / (1 - rho)))
+
+
 def fixed_blocks(u: np.ndarray, nb: int) -> float:
     m = np.array([b.mean() for b in np.array_split(u, nb)])
     return float(m.std(ddof=1) / np.sqrt(nb))
@@ -215,16 +230,22 @@ def fixed_blocks(u: np.ndarray, nb: int) -> float:
 
 OFFLINE = {"default (largest of 3)": default_error, "sokal c=5": lambda u: sokal(u, 5),
            "sokal c=20": lambda u: sokal(u, 20), "blocking": jonsson,
-           "8 batches": batch_means, "5 blocks": lambda u: fixed_blocks(u, 5),
+           "8 batches": batch_means, "8 batches AR(1)": ar1_batch_means,
+           "5 blocks": lambda u: fixed_blocks(u, 5),
            "20 blocks": lambda u: fixed_blocks(u, 20)}
 
 
-def offline(out: Path, etas: list[float], strain: float | None = None) -> list[dict]:
+def offline(out: Path, etas: list[float], strain: float | None = None,
+            seeds: tuple[int, int] | None = None) -> list[dict]:
     """The rms ratio of each estimator of OFFLINE on the replicas' series,
-    over their whole production or its first ``strain``."""
+    over their whole production or its first ``strain``; ``seeds`` = (first,
+    last): only those replicas (an estimator chosen on some seeds is judged
+    on others)."""
     rows = []
     for eta in etas:
         dirs = sorted((out / f"eta{eta:g}").glob("seed*/series.txt"))
+        if seeds is not None:
+            dirs = [d for d in dirs if seeds[0] <= int(d.parent.name[4:]) <= seeds[1]]
         for q in QUANTITIES:
             xs, errs, check = [], {k: [] for k in OFFLINE}, []
             for path in dirs:
@@ -284,13 +305,17 @@ def main(argv=None) -> int:
                     help="no runs: the rms of other estimators on the replicas' series.txt")
     ap.add_argument("--truncate", type=float, default=None,
                     help="with --offline: only the first TRUNCATE strain of each production")
+    ap.add_argument("--seed-range", default=None, metavar="FIRST:LAST",
+                    help="with --offline: only the replicas of these seeds")
     ap.add_argument("--deckdir", default=str(ROOT / "inputs"),
                     help="the decks (default inputs/; pass a copy to edit inputs/ while this runs)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     etas = [float(x) for x in args.etas.split(",")]
     if args.offline:
-        rows = offline(out, etas, args.truncate)
+        seeds = (tuple(int(x) for x in args.seed_range.split(":")) if args.seed_range
+                 else None)
+        rows = offline(out, etas, args.truncate, seeds)
         print(f"production strain {args.truncate or 'as run'}: rms ratio per estimator")
         print("| η | quantity | replicas | " + " | ".join(OFFLINE) + " |")
         print("|---|---|---|" + "---|" * len(OFFLINE))
