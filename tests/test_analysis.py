@@ -128,6 +128,48 @@ def test_analyze_writes_every_required_key(shear_run):
         assert (shear_run / fig).stat().st_size > 5000, fig
 
 
+def test_one_pass_equals_each_family_alone(shear_run):
+    """OnePass hands each frame to every family: their results are those of
+    each family run alone over the same reader's frames (issue 15)."""
+    from cohesive import microstructure, network
+    from cohesive.onepass import OnePass, RunReader
+
+    def families(reader):
+        return [rheology.Rheology(reader), network.Network(reader),
+                microstructure.Microstructure(reader, frames=10)]
+
+    together = families(RunReader(shear_run))
+    OnePass(together[0].reader, together).run()
+    alone = [f.run() for f in families(RunReader(shear_run))]
+    ts_a, ts_b = together[0].results.time_series, alone[0].results.time_series
+    for key in ("mu_star", "nu", "Z", "P", "S"):
+        assert np.array_equal(ts_a[key], ts_b[key]), key
+    assert np.array_equal(together[0].results.profiles.vx, alone[0].results.profiles.vx,
+                          equal_nan=True)
+    assert together[0].results.localisation == alone[0].results.localisation
+    for key in ("mu_star", "mu_star_eq81", "sliding_fraction", "std_N_over_Nc", "Z"):
+        assert together[1].results.network[key] == alone[1].results.network[key], key
+    ma, mb = together[2].results.microstructure, alone[2].results.microstructure
+    for key in ("delta_nu", "ell_nu", "ell_p", "eps_p", "ell_v", "Z", "n_frames"):
+        assert ma[key] == mb[key], key
+    assert ma["n_frames"] == 10 and ma["n_contact_frames"] == len(together[0].reader.trajectory)
+
+
+def test_analyze_reads_each_dump_once(shear_run, tmp_path):
+    """cohesive analyze opens the contact dump twice (the check of the run
+    directory, then the one pass) and reads the dumps' bytes at most 4.5
+    times in all: the check, MDAnalysis's index of the atom frames, the
+    pass over both (before the one pass: 8 opens and 17 times the bytes)."""
+    import shutil
+    sys.path.insert(0, str(REPO))
+    from bench.analysis_passes import measure
+    run = tmp_path / "run"
+    shutil.copytree(shear_run, run)
+    m = measure(run)
+    assert m["opens"]["contacts"] <= 2, m
+    assert m["passes"] <= 4.5, m
+
+
 def test_fit_cli_on_runs(shear_run, tmp_path):
     dirs = []
     for k, I in enumerate((0.05, 0.1, 0.2)):

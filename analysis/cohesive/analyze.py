@@ -53,19 +53,27 @@ def analyze_run(run_dir: str | Path, figures: bool = True, progress: bool = True
         result["seconds"]["chute"] = time.perf_counter() - t0
     else:
         from . import microstructure, network, pictures, rheology
+        from .onepass import OnePass, RunReader
+        # the dumps checked once, then read once for every family (issue 15)
         t0 = time.perf_counter()
-        rheo = rheology.analyze(run_dir, figures=figures, progress=progress)
-        result["seconds"]["rheology"] = time.perf_counter() - t0
+        network.check_run(run_dir)
+        reader = RunReader(run_dir)
+        families = {"rheology": rheology.Rheology(reader),
+                    "microstructure": microstructure.Microstructure(reader, frames=frames),
+                    "network": network.Network(reader)}
+        OnePass(reader, families.values(), verbose=progress).run()
+        last_frame, last_contacts = reader.last()
+        reader.close()
+        result["seconds"]["pass"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        micro = microstructure.analyze(run_dir, frames=frames, figures=figures,
-                                       progress=progress)
-        result["seconds"]["microstructure"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        net = network.analyze(run_dir, progress=progress)
+        rheo = rheology.analyze(run_dir, figures=figures, family=families["rheology"])
+        micro = microstructure.finish_analysis(families["microstructure"].results.microstructure,
+                                               run_dir, t0, figures, write=True)
+        net = families["network"].results.network
         if figures:
             network.make_figures(net, run_dir)
         io.write_json(run_dir / "network.json", net)
-        result["seconds"]["network"] = time.perf_counter() - t0
+        result["seconds"]["outputs"] = time.perf_counter() - t0
         for family, data in (("rheology", rheo), ("microstructure", micro), ("network", net)):
             for key in KEYS[family]:
                 if key in data:
@@ -77,8 +85,7 @@ def analyze_run(run_dir: str | Path, figures: bool = True, progress: bool = True
             import matplotlib
             matplotlib.use("Agg")
             import matplotlib.pyplot as plt
-            frame, contacts = pictures.load_frame(run_dir, -1)
-            fig = pictures.draw_frame(frame, contacts, "contacts",
+            fig = pictures.draw_frame(last_frame, last_contacts, "contacts",
                                       run_dir / "fig5_snapshot.png",
                                       gdot=pictures._shear_rate(run_dir))
             plt.close(fig)

@@ -137,8 +137,9 @@ def open_atoms(path: str | Path):
     import warnings
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
+        # dt = 1: times are steps (the decks' dumps carry no time)
         return mda.Universe(str(path), format="LAMMPSDUMP", topology_format="LAMMPSDUMP",
-                            additional_columns=list(ATOM_COLUMNS))
+                            additional_columns=list(ATOM_COLUMNS), dt=1.0)
 
 
 def frame_from_ts(universe, ts, box: Box, density: float | None = None) -> Frame:

@@ -41,12 +41,12 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
 
 from . import io
+from .onepass import RunAnalysis, RunReader
 from .persistence import (ContactLifetimes, ContactPersistence, contact_lifetimes,
                           contact_persistence, coordination_number)
 from .pores import PORE_PIXEL, PoreStatistics, pore_areas, pore_size_distribution
@@ -105,73 +105,104 @@ def analyze(run_dir: str | Path, frames: int | None = None, out: str | Path | No
         analysis_seconds, parameters, files, and "curves" (the data of the
         figures).  Written to ``out/microstructure.json`` if ``write``.
     """
-    from . import io as cio
-
     t_start = time.perf_counter()
     run_dir = Path(run_dir)
     out = run_dir if out is None else Path(out)
-    summary = cio.read_run(run_dir)
-    gdot = float(summary.get("gdot", summary["I"]))
-    dt = float(summary["timestep"])
-    periodic = summary.get("geometry", "biperiodic") == "biperiodic"
-    profile = "linear" if periodic else "binned"
-    atoms = run_dir / summary.get("dump_atoms", "dump.atoms.lammpstrj")
-    cpath = run_dir / summary.get("dump_contacts", "dump.contacts")
-    for path in (atoms, cpath):
+    summary = io.read_run(run_dir)
+    for key in ("dump_atoms", "dump_contacts"):
+        path = run_dir / summary.get(key, DUMP_NAMES[key])
         if not path.is_file():
             raise FileNotFoundError(f"{path}: no such dump")
-    total = cio.count_frames(atoms)
-    stride = max(1, math.ceil(total / frames)) if frames else 1
+    family = Microstructure(RunReader(run_dir), frames=frames, rmax=rmax, dr=dr, w=w,
+                            pixel=pixel, spacing=spacing, dr_nu=dr_nu, nblocks=nblocks,
+                            component=component, verbose=progress).run()
+    return finish_analysis(family.results.microstructure, out, t_start, figures, write)
 
-    nus, areas, pores, box_areas, steps = [], [], [], [], []
-    nu_acc = vel_acc = None
-    n_grains = 0
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)      # MDAnalysis: no dt in dumps
-        for frame in cio.iter_frames(atoms, step=stride, progress=progress):
-            if nu_acc is None:
-                n_grains = len(frame.ids)
-                # the rule of the public functions (first frame's box), so that
-                # API and CLI agree on a run
-                r_nu = (default_rmax(frame.box) if rmax is None
-                        else check_rmax(frame.box, rmax))
-                r_v = (r_nu - 4 * w if rmax is None
-                       else check_rmax(frame.box, rmax + 4 * w) - 4 * w)
-                reach = max(r_nu, r_v + 4 * w)
-                nu_acc = ScalarCorrelation(r_nu, dr_nu)
-                grain_acc = ScalarCorrelation(r_nu, dr)
-                vel_acc = VectorCorrelation(r_v, dr, w)
-            nu, A = local_solid_fraction(frame, return_areas=True)
-            i, j, r = pairs_up_to(frame, reach)
-            near = r < r_nu
-            nu_acc.add_field(frame, nu, spacing)
-            grain_acc.add_pairs(nu_fluctuation(nu), i[near], j[near], r[near])
-            a, b = components(*velocity_fluctuations(frame, gdot, profile), component)
-            vel_acc.add(a, b, i, j, r)
-            pores.append(pore_areas(frame, pixel))
-            nus.append(nu)
-            areas.append(A)
-            box_areas.append(frame.box.area)
-            steps.append(frame.step)
-    if nu_acc is None:
-        raise ValueError(f"{atoms}: no frames")
 
-    dist = solid_fraction_distribution(nus, areas, nblocks=nblocks)
-    corr = finish_nu_correlation(nu_acc, ELL_NU_LEVEL, nblocks, "field")
-    corr_g = finish_nu_correlation(grain_acc, ELL_NU_LEVEL, nblocks, "grains")
-    pst = pore_size_distribution(pores, nblocks=nblocks, box_areas=box_areas)
-    vel = finish_velocity(vel_acc, (1.0, None), 0.05, nblocks, component)
+#: default dump names of the decks (summary.json names them)
+DUMP_NAMES = {"dump_atoms": "dump.atoms.lammpstrj", "dump_contacts": "dump.contacts"}
 
-    zs, csteps = [], []
 
-    def counted(it):
-        for c in it:
-            zs.append(2.0 * len(c) / n_grains)
-            csteps.append(c.step)
-            yield c
+class Microstructure(RunAnalysis):
+    """Section 7 of a run in one pass: the spatial indicators (local solid
+    fraction, F(R), pores, C(R)) on at most ``frames`` evenly spaced atom
+    frames, Z and the persistence of contacts on every contact frame;
+    ``results.microstructure`` holds the numbers of :func:`analyze`."""
 
-    per = contact_persistence(counted(cio.iter_contacts(cpath, progress=progress)), dt, gdot,
-                              nblocks=nblocks)
+    def __init__(self, reader: RunReader, frames: int | None = None, rmax: float | None = None,
+                 dr: float = 0.1, w: float = VELOCITY_WIDTH, pixel: float = PORE_PIXEL,
+                 spacing: float = 0.1, dr_nu: float = 0.1, nblocks: int = NBLOCKS,
+                 component: str = "vector", verbose: bool = False):
+        super().__init__(reader, verbose=verbose)
+        self.max_frames, self.rmax, self.dr, self.w = frames, rmax, dr, w
+        self.pixel, self.spacing, self.dr_nu = pixel, spacing, dr_nu
+        self.nblocks, self.component = nblocks, component
+        summary = reader.summary
+        self.gdot = float(summary.get("gdot", summary["I"]))
+        self.dt = float(summary["timestep"])
+        periodic = summary.get("geometry", "biperiodic") == "biperiodic"
+        self.profile = "linear" if periodic else "binned"
+
+    def _prepare(self):
+        self.stride = max(1, math.ceil(self.n_frames / self.max_frames)) if self.max_frames else 1
+        self._nus, self._areas, self._pores, self._box_areas = [], [], [], []
+        self._nu_acc = self._grain_acc = self._vel_acc = None
+        self._n_grains = 0
+        self._contact_frames = []
+
+    def _single_frame(self):
+        self._contact_frames.append(self.contacts)
+        if self._frame_index % self.stride:
+            return
+        frame, w = self.frame, self.w
+        if self._nu_acc is None:
+            self._n_grains = len(frame.ids)
+            # the rule of the public functions (first frame's box), so that
+            # API and CLI agree on a run
+            self._r_nu = (default_rmax(frame.box) if self.rmax is None
+                          else check_rmax(frame.box, self.rmax))
+            r_v = (self._r_nu - 4 * w if self.rmax is None
+                   else check_rmax(frame.box, self.rmax + 4 * w) - 4 * w)
+            self._reach = max(self._r_nu, r_v + 4 * w)
+            self._nu_acc = ScalarCorrelation(self._r_nu, self.dr_nu)
+            self._grain_acc = ScalarCorrelation(self._r_nu, self.dr)
+            self._vel_acc = VectorCorrelation(r_v, self.dr, w)
+        nu, A = local_solid_fraction(frame, return_areas=True)
+        i, j, r = pairs_up_to(frame, self._reach)
+        near = r < self._r_nu
+        self._nu_acc.add_field(frame, nu, self.spacing)
+        self._grain_acc.add_pairs(nu_fluctuation(nu), i[near], j[near], r[near])
+        a, b = components(*velocity_fluctuations(frame, self.gdot, self.profile), self.component)
+        self._vel_acc.add(a, b, i, j, r)
+        self._pores.append(pore_areas(frame, self.pixel))
+        self._nus.append(nu)
+        self._areas.append(A)
+        self._box_areas.append(frame.box.area)
+
+    def _conclude(self):
+        if self._nu_acc is None:
+            raise ValueError(f"{self.reader.atoms_path}: no frames")
+        nblocks = self.nblocks
+        dist = solid_fraction_distribution(self._nus, self._areas, nblocks=nblocks)
+        corr = finish_nu_correlation(self._nu_acc, ELL_NU_LEVEL, nblocks, "field")
+        corr_g = finish_nu_correlation(self._grain_acc, ELL_NU_LEVEL, nblocks, "grains")
+        pst = pore_size_distribution(self._pores, nblocks=nblocks, box_areas=self._box_areas)
+        vel = finish_velocity(self._vel_acc, (1.0, None), 0.05, nblocks, self.component)
+        per = contact_persistence(self._contact_frames, self.dt, self.gdot, nblocks=nblocks)
+        zs = np.array([2.0 * len(c) / self._n_grains for c in self._contact_frames])
+        csteps = [c.step for c in self._contact_frames]
+        self.results.microstructure = indicators(
+            self.reader.run_dir, dist, corr, corr_g, pst, vel, per, zs, csteps, self)
+
+
+def indicators(run_dir, dist, corr, corr_g, pst, vel, per, zs, csteps, fam) -> dict:
+    """The numbers and curves of :func:`analyze` from the estimators'
+    results (``fam``: the :class:`Microstructure` that ran them)."""
+    gdot, dt, nblocks = fam.gdot, fam.dt, fam.nblocks
+    nus, nu_acc, vel_acc = fam._nus, fam._nu_acc, fam._vel_acc
+    n_grains, stride = fam._n_grains, fam.stride
+    dr, dr_nu, spacing, w, pixel = fam.dr, fam.dr_nu, fam.spacing, fam.w, fam.pixel
+    component, profile = fam.component, fam.profile
     zs = np.asarray(zs)
     zblocks = frame_blocks(len(zs), nblocks)
 
@@ -213,7 +244,12 @@ def analyze(run_dir: str | Path, frames: int | None = None, out: str | Path | No
             "Z": {"strain": gdot * dt * (np.asarray(csteps) - csteps[0]), "Z": zs},
         },
     }
-    res["analysis_seconds"] = time.perf_counter() - t_start
+    return res
+
+
+def finish_analysis(res: dict, out: Path, t_start: float, figures: bool, write: bool) -> dict:
+    """Figures, timing and microstructure.json of :func:`analyze`."""
+    res = dict(res)
     if write or figures:
         out.mkdir(parents=True, exist_ok=True)
     if figures:

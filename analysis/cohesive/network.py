@@ -68,6 +68,7 @@ from typing import Iterable, Sequence, Union
 import numpy as np
 
 from . import io as cio
+from .onepass import RunAnalysis, RunReader
 from .stats import block_error
 
 #: imposed pressure and mean diameter of the decks (inputs/lib/params.in)
@@ -556,27 +557,55 @@ def analyze(run_dir: str | Path, nbins: int = 36, bins: int = 50, weight: str = 
     Made for the bi-periodic deck (inputs/shear.in): with walls
     (shear_walls.in) the stresses are those of the whole cell, wall layers
     included, not the deck's bulk mu*."""
-    files = check_run(run_dir)
-    summary = files.summary
+    check_run(run_dir)
+    family = Network(RunReader(run_dir), nbins=nbins, bins=bins, weight=weight,
+                     keep_frames=keep_frames, verbose=progress).run()
+    return family.results.network
+
+
+class Network(RunAnalysis):
+    """Section 8 of a shear run in one pass: the contacts of every frame
+    with the coordination and the mean diameter of the flowing grains;
+    ``results.network`` holds what :func:`analyze` returns."""
+
+    def __init__(self, reader: RunReader, nbins: int = 36, bins: int = 50,
+                 weight: str = "force", keep_frames: bool = False, verbose: bool = False):
+        super().__init__(reader, verbose=verbose)
+        if weight not in ("branch", "force"):
+            raise ValueError(f"weight must be 'branch' or 'force', got {weight!r}")
+        self.nbins, self.bins, self.weight, self.keep_frames = nbins, bins, weight, keep_frames
+
+    def _prepare(self):
+        self._contacts, self._Z, self._dmean, self._nflow, self._steps = [], [], [], [], []
+
+    def _single_frame(self):
+        frame, c = self.frame, self.contacts
+        flow = frame.types == 1
+        if not flow.any():
+            raise ValueError(f"{self.reader.atoms_path}: no flowing grains (type 1) at step "
+                             f"{frame.step}")
+        self._Z.append(coordination(c, frame))
+        self._dmean.append(2.0 * frame.radius[flow].mean())
+        self._nflow.append(int(flow.sum()))
+        self._contacts.append(c)
+        self._steps.append(frame.step)
+
+    def _conclude(self):
+        self.results.network = network_of_frames(
+            self.reader.run_dir, self.reader.summary, self._contacts, np.array(self._Z),
+            self._dmean, self._nflow, self._steps, self.nbins, self.bins, self.weight,
+            self.keep_frames)
+
+
+def network_of_frames(run_dir, summary: dict, contacts: list, Z: np.ndarray, dmean, nflow,
+                      steps, nbins: int, bins: int, weight: str, keep_frames: bool) -> dict:
+    """The numbers of :func:`analyze` from the contacts of the frames and
+    the per-frame coordination, mean diameter and count of flowing grains."""
     eta, h0 = float(summary["eta"]), float(summary["h0"])
     Nc = eta * P_DECK * D_DECK
     kn = P_DECK / h0
-    nframes = len(files.steps)
-    contacts, Z, dmean, nflow = [], [], [], []
-    for frame, c in cio.iter_frame_pairs(files.atoms, files.contacts, progress,
-                                         f"network {files.run_dir.name}", nframes):
-        flow = frame.types == 1
-        if not flow.any():
-            raise ValueError(f"{files.atoms}: no flowing grains (type 1) at step "
-                             f"{frame.step}")
-        Z.append(coordination(c, frame))
-        dmean.append(2.0 * frame.radius[flow].mean())
-        nflow.append(int(flow.sum()))
-        contacts.append(c)
-    if len(contacts) != nframes:
-        raise ValueError(f"{files.atoms}: read {len(contacts)} frames, expected {nframes}")
+    nframes = len(contacts)
     d = float(np.mean(dmean))
-    Z = np.array(Z)
 
     direct = mu_star_direct(contacts)
     ang = angular_distributions(contacts, nbins=nbins, weight=weight)
@@ -600,7 +629,7 @@ def analyze(run_dir: str | Path, nbins: int = 36, bins: int = 50, weight: str = 
     hsum = np.bincount(pool.frame, pool.Ne / kn / d, minlength=nframes)
     P_f, S_f = direct["P_frames"], direct["S_frames"]
     out = {
-        "run_dir": str(files.run_dir),
+        "run_dir": str(run_dir),
         "frames": nframes, "contacts": int(len(pool.phi)), "grains": int(np.mean(nflow)),
         "eta": eta, "h0": h0, "Nc": Nc, "kn": kn, "d": d, "weight": weight, "nbins": nbins,
         "mu_star": direct["mu_star"], "mu_star_err": direct["mu_star_err"],
@@ -633,7 +662,7 @@ def analyze(run_dir: str | Path, nbins: int = 36, bins: int = 50, weight: str = 
         },
     }
     if keep_frames:
-        out["frames_series"] = {"step": list(files.steps), "P": P_f.tolist(),
+        out["frames_series"] = {"step": list(steps), "P": P_f.tolist(),
                                 "S": S_f.tolist(), "Z": Z.tolist(),
                                 "std_N_over_Nc": dist["std_frames"].tolist()}
     return out

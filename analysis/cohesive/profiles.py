@@ -189,62 +189,83 @@ def frame_layers(frame: Frame, contacts: Contacts | None, edges: np.ndarray,
     return {k: v / (length * dy) if k not in ("mass", "px") else v for k, v in out.items()}
 
 
-def layer_profiles(frames, contact_frames=None, dy: float = 1.0,
-                   ylo: float | None = None, yhi: float | None = None,
-                   grains_type: int | None = 1, shear_rate: float = 0.0) -> Profiles:
-    """Average layer profiles over frames.
+class ProfileAccumulator:
+    """Layer profiles summed frame by frame (:meth:`add`), averaged by
+    :meth:`result`: the per-frame accumulator behind :func:`layer_profiles`
+    and the one-pass analysis (``cohesive.onepass``).
 
-    ``frames``: iterable of :class:`Frame`; ``contact_frames``: matching
-    iterable of :class:`Contacts` (same steps) or None (no contact stress);
-    layers of ``dy`` from ``ylo`` (default: the box bottom of the first frame)
-    to ``yhi``; ``grains_type``: atom type of the flowing grains (None: all).
-    In a box periodic in y the layers tile the cell of every frame exactly
-    (round(L_y/dy) layers that follow its dilation; ``ylo``/``yhi`` ignored) and
-    ``shear_rate`` gives the Lees-Edwards velocity of the images."""
-    sums: dict[str, list[np.ndarray]] = {}
-    edges = None
-    length = None
-    nperiodic = None
-    centres_sum = None
-    contact_iter = iter(contact_frames) if contact_frames is not None else None
-    count = 0
-    for frame in frames:
-        contacts = next(contact_iter) if contact_iter is not None else None
+    Layers of ``dy`` from ``ylo`` (default: the box bottom of the first
+    frame) to ``yhi``; ``grains_type``: atom type of the flowing grains (None:
+    all).  In a box periodic in y the layers tile the cell of every frame
+    exactly (round(L_y/dy) layers that follow its dilation; ``ylo``/``yhi``
+    ignored) and ``shear_rate`` gives the Lees-Edwards velocity of the
+    images."""
+
+    def __init__(self, dy: float = 1.0, ylo: float | None = None, yhi: float | None = None,
+                 grains_type: int | None = 1, shear_rate: float = 0.0):
+        self.dy, self.ylo, self.yhi = dy, ylo, yhi
+        self.grains_type, self.shear_rate = grains_type, shear_rate
+        self.sums: dict[str, list[np.ndarray]] = {}
+        self.edges = None
+        self.length = None
+        self.nperiodic = None
+        self.centres_sum = None
+        self.count = 0
+
+    def add(self, frame: Frame, contacts: Contacts | None = None) -> None:
         if contacts is not None and contacts.step != frame.step:
             raise ValueError(f"contact dump frame at step {contacts.step} does not match the "
                              f"atom dump frame at step {frame.step}")
-        if frame.box.periodic_y:
-            if nperiodic is None:
-                nperiodic = max(1, int(round(frame.box.ly / dy)))
-            edges = frame.box.ylo + frame.box.ly * np.arange(nperiodic + 1) / nperiodic
-            length = frame.box.lx
-        elif edges is None:
-            lo = frame.box.ylo if ylo is None else ylo
-            hi = (frame.box.ylo + frame.box.ly) if yhi is None else yhi
-            nlayers = max(1, int(np.ceil((hi - lo) / dy - 1e-9)))
-            edges = lo + dy * np.arange(nlayers + 1)
-            length = frame.box.lx
-        centres_now = 0.5 * (edges[1:] + edges[:-1])
-        centres_sum = centres_now if centres_sum is None else centres_sum + centres_now
-        grains = frame.types == grains_type if grains_type is not None else None
-        layers = frame_layers(frame, contacts, edges, grains, shear_rate)
-        for k, v in layers.items():
-            sums.setdefault(k, []).append(v)
-        count += 1
-    if count == 0:
-        raise ValueError("no frames to average")
-    stack = {k: np.array(v) for k, v in sums.items()}
-    mean = {k: v.mean(axis=0) for k, v in stack.items()}
-    err = {k: mean_error(v) for k, v in stack.items()}     # NaN for a single frame
-    dy_arr = np.diff(edges)
-    centres = centres_sum / count
-    mass = mean["mass"]
-    vx = np.where(mass > 0, mean["px"] / np.where(mass > 0, mass, 1.0), np.nan)
-    gdot = np.gradient(vx, centres) if len(centres) > 1 else np.zeros_like(vx)
-    per_frame_v = np.where(stack["mass"] > 0, stack["px"] / np.where(stack["mass"] > 0,
-                                                                     stack["mass"], 1.0), np.nan)
-    err["vx"] = mean_error(per_frame_v)
-    err["nu"] = err["area"]
-    return Profiles(centres, float(dy_arr[0]), float(length), count, mean["area"], vx, gdot,
-                    mean["sxx"], mean["syy"], mean["sxy"], mean["kxx"], mean["kyy"],
-                    mean["kxy"], mass, err)
+        box = frame.box
+        if box.periodic_y:
+            if self.nperiodic is None:
+                self.nperiodic = max(1, int(round(box.ly / self.dy)))
+            self.edges = box.ylo + box.ly * np.arange(self.nperiodic + 1) / self.nperiodic
+            self.length = box.lx
+        elif self.edges is None:
+            lo = box.ylo if self.ylo is None else self.ylo
+            hi = (box.ylo + box.ly) if self.yhi is None else self.yhi
+            nlayers = max(1, int(np.ceil((hi - lo) / self.dy - 1e-9)))
+            self.edges = lo + self.dy * np.arange(nlayers + 1)
+            self.length = box.lx
+        centres_now = 0.5 * (self.edges[1:] + self.edges[:-1])
+        self.centres_sum = (centres_now if self.centres_sum is None
+                            else self.centres_sum + centres_now)
+        grains = frame.types == self.grains_type if self.grains_type is not None else None
+        for k, v in frame_layers(frame, contacts, self.edges, grains, self.shear_rate).items():
+            self.sums.setdefault(k, []).append(v)
+        self.count += 1
+
+    def result(self) -> Profiles:
+        if self.count == 0:
+            raise ValueError("no frames to average")
+        stack = {k: np.array(v) for k, v in self.sums.items()}
+        mean = {k: v.mean(axis=0) for k, v in stack.items()}
+        err = {k: mean_error(v) for k, v in stack.items()}     # NaN for a single frame
+        dy_arr = np.diff(self.edges)
+        centres = self.centres_sum / self.count
+        mass = mean["mass"]
+        vx = np.where(mass > 0, mean["px"] / np.where(mass > 0, mass, 1.0), np.nan)
+        gdot = np.gradient(vx, centres) if len(centres) > 1 else np.zeros_like(vx)
+        per_frame_v = np.where(stack["mass"] > 0,
+                               stack["px"] / np.where(stack["mass"] > 0, stack["mass"], 1.0),
+                               np.nan)
+        err["vx"] = mean_error(per_frame_v)
+        err["nu"] = err["area"]
+        return Profiles(centres, float(dy_arr[0]), float(self.length), self.count, mean["area"],
+                        vx, gdot, mean["sxx"], mean["syy"], mean["sxy"], mean["kxx"],
+                        mean["kyy"], mean["kxy"], mass, err)
+
+
+def layer_profiles(frames, contact_frames=None, dy: float = 1.0,
+                   ylo: float | None = None, yhi: float | None = None,
+                   grains_type: int | None = 1, shear_rate: float = 0.0) -> Profiles:
+    """Average layer profiles over frames (:class:`ProfileAccumulator`).
+
+    ``frames``: iterable of :class:`Frame`; ``contact_frames``: matching
+    iterable of :class:`Contacts` (same steps) or None (no contact stress)."""
+    acc = ProfileAccumulator(dy, ylo, yhi, grains_type, shear_rate)
+    contact_iter = iter(contact_frames) if contact_frames is not None else None
+    for frame in frames:
+        acc.add(frame, next(contact_iter) if contact_iter is not None else None)
+    return acc.result()

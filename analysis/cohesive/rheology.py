@@ -18,15 +18,46 @@ from the covariance scaled by the reduced chi^2 when it exceeds 1.
 
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 
 import numpy as np
 
 from . import io
 from .network import check_run, pressure_shear, stress_from_contacts
+from .onepass import RunAnalysis, RunReader
+from .profiles import ProfileAccumulator
 from .stats import block_error, mean_error
-from .profiles import layer_profiles
+
+
+def frame_rheology(frame: io.Frame, contacts: io.Contacts) -> tuple:
+    """(step, P, S, nu, Z) of one frame: the contact stress of eq. (5.1) over
+    the cell, the solid fraction and the coordination of the flowing grains
+    (type 1)."""
+    flow = frame.types == 1
+    area = frame.box.area
+    P, S = pressure_shear(stress_from_contacts(contacts, area))
+    nu = np.pi * np.sum(frame.radius[flow] ** 2) / area
+    ids_flow = frame.ids[flow]
+    both = np.isin(contacts.id1, ids_flow) & np.isin(contacts.id2, ids_flow)
+    Z = 2.0 * np.count_nonzero(both) / max(len(ids_flow), 1)
+    return frame.step, P, S, nu, Z
+
+
+def finish_time_series(rows: list[tuple], summary: dict) -> dict:
+    """The series and averages of :func:`time_series` from the rows of
+    :func:`frame_rheology`."""
+    if not rows:
+        raise ValueError("no frames")
+    step, P, S, nu, Z = np.array(rows).T
+    dt = float(summary.get("timestep", 1.0))
+    gdot = float(summary.get("I", 0.0))      # P = m = 1: gdot = I
+    return {"step": step.astype(int), "strain": gdot * dt * (step - step[0]), "P": P, "S": S,
+            "mu_star": np.where(P > 0, S / np.where(P > 0, P, 1.0), np.nan), "nu": nu, "Z": Z,
+            "mu_star_mean": float(S.sum() / P.sum()) if P.sum() > 0 else float("nan"),
+            "mu_star_mean_err": block_error(S, P),
+            "nu_mean": float(nu.mean()), "nu_mean_err": block_error(nu),
+            "Z_mean": float(Z.mean()), "Z_mean_err": block_error(Z),
+            "P_mean": float(P.mean()), "P_mean_err": block_error(P)}
 
 
 def time_series(run_dir: str | Path, progress: bool = False) -> dict:
@@ -36,45 +67,12 @@ def time_series(run_dir: str | Path, progress: bool = False) -> dict:
     frame), ``P``, ``S``, ``mu_star``, ``nu``, ``Z`` and the scalars
     ``mu_star_mean`` (<S>/<P>), ``nu_mean``, ``Z_mean``, ``P_mean`` with
     ``*_err`` (blocked standard errors)."""
-    files = check_run(run_dir)
-    summary = files.summary
-    rows = []
-    for frame, contacts in io.iter_frame_pairs(files.atoms, files.contacts, progress,
-                                               f"rheology {files.run_dir.name}",
-                                               len(files.steps)):
-        flow = frame.types == 1
-        area = frame.box.area
-        P, S = pressure_shear(stress_from_contacts(contacts, area))
-        nu = np.pi * np.sum(frame.radius[flow] ** 2) / area
-        ids_flow = set(frame.ids[flow].tolist())
-        both = np.isin(contacts.id1, frame.ids[flow]) & np.isin(contacts.id2, frame.ids[flow])
-        Z = 2.0 * np.count_nonzero(both) / max(len(ids_flow), 1)
-        rows.append((frame.step, P, S, nu, Z))
-    if not rows:
-        raise ValueError(f"{files.atoms}: no frames")
-    arr = np.array(rows)
-    step, P, S, nu, Z = arr.T
-    dt = float(summary.get("timestep", 1.0))
-    gdot = float(summary.get("I", 0.0))      # P = m = 1: gdot = I
-    out = {"step": step.astype(int), "strain": gdot * dt * (step - step[0]), "P": P, "S": S,
-           "mu_star": np.where(P > 0, S / np.where(P > 0, P, 1.0), np.nan), "nu": nu, "Z": Z,
-           "mu_star_mean": float(S.sum() / P.sum()) if P.sum() > 0 else float("nan"),
-           "mu_star_mean_err": block_error(S, P),
-           "nu_mean": float(nu.mean()), "nu_mean_err": block_error(nu),
-           "Z_mean": float(Z.mean()), "Z_mean_err": block_error(Z),
-           "P_mean": float(P.mean()), "P_mean_err": block_error(P)}
-    return out
+    return Rheology.of_run(run_dir, progress=progress).results.time_series
 
 
 def shear_profiles(run_dir: str | Path, dy: float = 1.0, progress: bool = False):
     """Layer profiles nu, v_x, gdot, P, S across a shear run (Fig. 4)."""
-    files = check_run(run_dir)
-    frames = io.iter_frames(files.atoms, progress=progress)
-    # bi-periodic cells: Lees-Edwards images at +-gdot L_y (gdot = I with P = m = 1)
-    gdot = float(files.summary.get("I", 0.0)) if files.summary.get("geometry") == "biperiodic" else 0.0
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Reader has no dt")
-        return layer_profiles(frames, io.iter_contacts(files.contacts), dy=dy, shear_rate=gdot)
+    return Rheology.of_run(run_dir, dy=dy, progress=progress).results.profiles
 
 
 #: D above which a bi-periodic run is reported as localised: a linear profile
@@ -112,26 +110,9 @@ def homogeneity_frame(y: np.ndarray, vx: np.ndarray, ylo: float, ly: float,
     return D, rate_max, (v - v.mean()) / V, D_noise
 
 
-def localisation(run_dir: str | Path, progress: bool = False) -> dict:
-    """Frame average of :func:`homogeneity_frame` over a bi-periodic run's dump.
-
-    ``localisation_D`` is the measured D, ``localisation_D_noise`` what the
-    noise of the layer means alone gives, ``localisation_D_excess`` =
-    sqrt(D^2 - D_noise^2) (0 when D is all noise) the part a non-linear mean
-    profile makes; ``localised`` = D_excess > LOCALISED_D (the paper sees
-    shear bands from eta ~ 100)."""
-    files = check_run(run_dir)
-    gdot = float(files.summary.get("I", 0.0))
-    D, rate, noise = [], [], []
-    layers = None
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Reader has no dt")
-        for f in io.iter_frames(files.atoms, progress=progress):
-            layers = layers or max(4, int(round(f.box.ly)))
-            d, r, _, dn = homogeneity_frame(f.y, f.vx, f.box.ylo, f.box.ly, gdot, layers)
-            D.append(d)
-            rate.append(r)
-            noise.append(dn)
+def finish_localisation(D: list, rate: list, noise: list, layers: int | None) -> dict:
+    """The frame averages of :func:`localisation` from the per-frame
+    :func:`homogeneity_frame` values."""
     D2 = np.array(D) ** 2
     excess = np.sqrt(np.maximum(D2 - np.array(noise) ** 2, 0.0))
     D_excess = float(np.mean(excess))
@@ -141,6 +122,73 @@ def localisation(run_dir: str | Path, progress: bool = False) -> dict:
             "localisation_D_excess": D_excess,
             "shear_rate_max": float(np.mean(rate)), "localised": bool(D_excess > LOCALISED_D),
             "localisation_layers": layers}
+
+
+def localisation(run_dir: str | Path, progress: bool = False) -> dict:
+    """Frame average of :func:`homogeneity_frame` over a bi-periodic run's dump.
+
+    ``localisation_D`` is the measured D, ``localisation_D_noise`` what the
+    noise of the layer means alone gives, ``localisation_D_excess`` =
+    sqrt(D^2 - D_noise^2) (0 when D is all noise) the part a non-linear mean
+    profile makes; ``localised`` = D_excess > LOCALISED_D (the paper sees
+    shear bands from eta ~ 100).  Needs only the atom dump."""
+    return Rheology.of_run(run_dir, progress=progress, contacts=False).results.localisation
+
+
+class Rheology(RunAnalysis):
+    """Section 5 of a shear run in one pass over its frames: the time series
+    of P, S, mu*, nu, Z (:func:`frame_rheology`), the layer profiles of
+    Fig. 4 (:class:`~cohesive.profiles.ProfileAccumulator`) and, in a
+    bi-periodic cell, the localisation indicator (:func:`homogeneity_frame`).
+
+    ``results.time_series``, ``results.profiles``, ``results.localisation``
+    (None between walls) after ``run()``; ``contacts=False`` (atom dump
+    only) gives the localisation alone."""
+
+    def __init__(self, reader: RunReader, dy: float = 1.0, contacts: bool = True,
+                 verbose: bool = False):
+        super().__init__(reader, verbose=verbose)
+        self.dy = dy
+        self.use_contacts = contacts
+        summary = reader.summary
+        self.periodic = summary.get("geometry", "biperiodic") == "biperiodic"
+        self.gdot = float(summary.get("I", 0.0))
+
+    @classmethod
+    def of_run(cls, run_dir: str | Path, progress: bool = False, **kwargs) -> "Rheology":
+        """Check the run directory (:func:`~cohesive.network.check_run`) and
+        run the family over all its frames."""
+        if kwargs.get("contacts", True):
+            check_run(run_dir)
+        return cls(RunReader(run_dir), verbose=progress, **kwargs).run()
+
+    def _prepare(self):
+        self._rows = []
+        # bi-periodic cells: Lees-Edwards images at +-gdot L_y (gdot = I with P = m = 1)
+        self._profiles = ProfileAccumulator(self.dy,
+                                            shear_rate=self.gdot if self.periodic else 0.0)
+        self._loc = ([], [], [])
+        self._layers = None
+
+    def _single_frame(self):
+        frame = self.frame
+        if self.use_contacts:
+            contacts = self.contacts
+            self._rows.append(frame_rheology(frame, contacts))
+            self._profiles.add(frame, contacts)
+        if self.periodic:
+            self._layers = self._layers or max(4, int(round(frame.box.ly)))
+            d, r, _, dn = homogeneity_frame(frame.y, frame.vx, frame.box.ylo, frame.box.ly,
+                                            self.gdot, self._layers)
+            for acc, v in zip(self._loc, (d, r, dn)):
+                acc.append(v)
+
+    def _conclude(self):
+        if self.use_contacts:
+            self.results.time_series = finish_time_series(self._rows, self.reader.summary)
+            self.results.profiles = self._profiles.result()
+        self.results.localisation = (finish_localisation(*self._loc, self._layers)
+                                     if self.periodic else None)
 
 
 def fit_linear(x: np.ndarray, y: np.ndarray, err: np.ndarray | None = None) -> dict:
@@ -288,20 +336,22 @@ def plot_fits(summaries: list[dict], fits: dict, out: str | Path) -> list[Path]:
 
 
 def analyze(run_dir: str | Path, dy: float = 1.0, figures: bool = True,
-            progress: bool = False) -> dict:
+            progress: bool = False, family: Rheology | None = None) -> dict:
     """Time series, averages and profiles of one shear run; writes
-    ``rheology.json`` and figures (fig4_profiles.png, rheology_time_series.png)."""
+    ``rheology.json`` and figures (fig4_profiles.png, rheology_time_series.png).
+    ``family``: a :class:`Rheology` already run (the one pass of ``cohesive
+    analyze``); else one pass over the run's frames."""
     run_dir = Path(run_dir)
-    ts = time_series(run_dir, progress=progress)
-    prof = shear_profiles(run_dir, dy=dy)
+    res = (family or Rheology.of_run(run_dir, dy=dy, progress=progress)).results
+    ts, prof = res.time_series, res.profiles
     result = {k: v for k, v in ts.items() if not isinstance(v, np.ndarray)}
     result.update({"mu_star": ts["mu_star_mean"], "mu_star_err": ts["mu_star_mean_err"],
                    "nu": ts["nu_mean"], "nu_err": ts["nu_mean_err"],
                    "Z": ts["Z_mean"], "Z_err": ts["Z_mean_err"],
                    "series": {k: ts[k].tolist() for k in ("strain", "mu_star", "nu", "Z")},
                    "profiles": prof.as_dict()})
-    if io.read_run(run_dir).get("geometry") == "biperiodic":
-        result.update(localisation(run_dir))
+    if res.localisation is not None:
+        result.update(res.localisation)
     if figures:
         plot_time_series(ts, run_dir / "rheology_time_series.png")
         plot_profiles(prof, run_dir / "fig4_profiles.png")
