@@ -30,7 +30,7 @@ def _rchar() -> int:
     return 0
 
 
-def measure(run_dir: Path) -> dict:
+def measure(run_dir: Path, frames: int | None = None) -> dict:
     from cohesive.analyze import analyze_run
 
     summary = json.loads((run_dir / "summary.json").read_text())
@@ -55,7 +55,7 @@ def measure(run_dir: Path) -> dict:
     builtins.open, _io.open = counting(real_open), counting(real_io_open)
     try:
         read0, t0 = _rchar(), time.perf_counter()
-        result = analyze_run(run_dir, figures=False, progress=False)
+        result = analyze_run(run_dir, figures=False, progress=False, frames=frames)
         wall, read = time.perf_counter() - t0, _rchar() - read0
     finally:
         builtins.open, _io.open = real_open, real_io_open
@@ -69,8 +69,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("run_dirs", nargs="+", type=Path)
     ap.add_argument("--json", type=Path, default=None, help="also write the figures as JSON")
+    ap.add_argument("--frames", type=int, default=None,
+                    help="at most N frames for the spatial microstructure indicators")
     args = ap.parse_args(argv)
-    rows = [measure(d) for d in args.run_dirs]
+    rows = [measure(d, args.frames) for d in args.run_dirs]
     for r in rows:
         print(f"{r['run_dir']}: n = {r['grains']}, "
               f"dumps {sum(r['dump_bytes'].values()) / 1e6:.1f} MB;"

@@ -165,7 +165,8 @@ def test_analyze_reads_each_dump_once(shear_run, tmp_path):
     from bench.analysis_passes import measure
     run = tmp_path / "run"
     shutil.copytree(shear_run, run)
-    m = measure(run)
+    m = measure(run, frames=5)       # the pass reads every frame; the costly
+    #                                   spatial indicators only 5 of them
     assert m["opens"]["contacts"] <= 2, m
     assert m["passes"] <= 4.5, m
 
