@@ -193,8 +193,8 @@ def pairs_within(frame: Frame, rmax: float) -> tuple[np.ndarray, np.ndarray, np.
     A k-d tree (scipy ``cKDTree``) of the folded positions against their
     Lees-Edwards images within ``rmax`` of the rectangle: float64 throughout.
     freud's ``locality.AABBQuery`` on the same cell finds the same pairs
-    (tests/test_microstructure.py) but took 4 times longer here (115 against
-    27 ms a frame at n = 800, R = 10; 12 against 3.2 s at n = 51 200), and in
+    (tests/test_microstructure.py) but took 3-4 times longer here (53 against
+    17 ms a frame at n = 800, R = 10; 5.0 against 1.3 s at n = 51 200), and in
     float32 it loses pairs within 1e-5 of ``rmax`` (24 of 10^7 at L = 320).
     Returns (i, j, r); each unordered pair appears twice.  ``rmax`` must stay
     below :func:`pair_limit` (a ValueError otherwise)."""
