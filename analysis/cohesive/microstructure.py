@@ -191,60 +191,60 @@ class Microstructure(RunAnalysis):
         per = contact_persistence(self._contact_frames, self.dt, self.gdot, nblocks=nblocks)
         zs = np.array([2.0 * len(c) / self._n_grains for c in self._contact_frames])
         csteps = [c.step for c in self._contact_frames]
-        self.results.microstructure = indicators(
-            self.reader.run_dir, dist, corr, corr_g, pst, vel, per, zs, csteps, self)
+        self.results.microstructure = self._indicators(dist, corr, corr_g, pst, vel, per, zs,
+                                                       csteps)
 
+    def _indicators(self, dist, corr, corr_g, pst, vel, per, zs, csteps) -> dict:
+        """The numbers and curves of :func:`analyze` from the estimators' results."""
+        gdot, dt, nblocks = self.gdot, self.dt, self.nblocks
+        nus, nu_acc, vel_acc = self._nus, self._nu_acc, self._vel_acc
+        n_grains, stride = self._n_grains, self.stride
+        dr, dr_nu, spacing, w, pixel = self.dr, self.dr_nu, self.spacing, self.w, self.pixel
+        component, profile = self.component, self.profile
+        run_dir = self.reader.run_dir
+        zs = np.asarray(zs)
+        zblocks = frame_blocks(len(zs), nblocks)
 
-def indicators(run_dir, dist, corr, corr_g, pst, vel, per, zs, csteps, fam) -> dict:
-    """The numbers and curves of :func:`analyze` from the estimators'
-    results (``fam``: the :class:`Microstructure` that ran them)."""
-    gdot, dt, nblocks = fam.gdot, fam.dt, fam.nblocks
-    nus, nu_acc, vel_acc = fam._nus, fam._nu_acc, fam._vel_acc
-    n_grains, stride = fam._n_grains, fam.stride
-    dr, dr_nu, spacing, w, pixel = fam.dr, fam.dr_nu, fam.spacing, fam.w, fam.pixel
-    component, profile = fam.component, fam.profile
-    zs = np.asarray(zs)
-    zblocks = frame_blocks(len(zs), nblocks)
-
-    res = {
-        "run_dir": str(run_dir),
-        "n_frames": len(nus), "n_contact_frames": int(per.n_frames), "n_grains": n_grains,
-        "gdot": gdot, "timestep": dt,
-        "nu_mean": dist.mean, "nu_global": dist.nu_global, "nu_global_err": dist.nu_global_err,
-        "delta_nu": dist.delta_nu, "delta_nu_err": dist.delta_nu_err,
-        "ell_nu": corr.ell_nu, "ell_nu_err": corr.ell_nu_err,
-        "ell_nu_grains": corr_g.ell_nu, "ell_nu_grains_err": corr_g.ell_nu_err,
-        "S_p": pst.S_p, "S_p_err": pst.S_p_err, "S_p_moment": pst.S_p_moment,
-        "ell_p": pst.ell_p, "ell_p_err": pst.ell_p_err,
-        "void_fraction": pst.void_fraction, "n_pores": pst.n_pores,
-        # with frames spaced wider than the persistence strain (eta = 0 at 100
-        # frames over a strain of 10) P(eps) has no lag with P >= pmin: the
-        # lifetime estimate stands in, and eps_p_method says so
-        "eps_p": per.eps_p if math.isfinite(per.eps_p) else per.eps_p_mle,
-        "eps_p_err": per.eps_p_err if math.isfinite(per.eps_p) else float("nan"),
-        "eps_p_method": ("fit of P(eps)" if math.isfinite(per.eps_p) else
-                         "contact lifetimes (dump frames too sparse to resolve P(eps))"),
-        "eps_p_mle": per.eps_p_mle,
-        "n_contacts": per.n_contacts,
-        "ell_v": vel.ell_v, "ell_v_err": vel.ell_v_err,
-        "Z": float(zs.mean()), "Z_err": mean_error([zs[b].mean() for b in zblocks]),
-        "parameters": {"rmax_nu": float(nu_acc.edges[-1]), "rmax_v": float(vel_acc.rmax),
-                       "dr": dr, "dr_nu": dr_nu, "nu_field_spacing": spacing, "w": w,
-                       "pixel": pixel, "nblocks": nblocks,
-                       "ell_nu_level": ELL_NU_LEVEL, "component": component,
-                       "profile": profile, "frame_stride": stride,
-                       "ell_v_fit_range": list(vel.fit_range), "eps_p_fit_max": per.fit_max},
-        "curves": {
-            "nu_hist": {"edges": dist.edges, "density": dist.density},
-            "F": {"R": corr.R, "F": corr.F, "F_err": corr.F_err},
-            "F_grains": {"R": corr_g.R, "F": corr_g.F, "F_err": corr_g.F_err},
-            "G": _thin_G(pst.S, pst.G),
-            "P": {"eps": per.eps, "P": per.P, "P_err": per.P_err},
-            "C": {"R": vel.R, "C": vel.C, "C_err": vel.C_err, "amplitude": vel.amplitude},
-            "Z": {"strain": gdot * dt * (np.asarray(csteps) - csteps[0]), "Z": zs},
-        },
-    }
-    return res
+        res = {
+            "run_dir": str(run_dir),
+            "n_frames": len(nus), "n_contact_frames": int(per.n_frames), "n_grains": n_grains,
+            "gdot": gdot, "timestep": dt,
+            "nu_mean": dist.mean, "nu_global": dist.nu_global,
+            "nu_global_err": dist.nu_global_err,
+            "delta_nu": dist.delta_nu, "delta_nu_err": dist.delta_nu_err,
+            "ell_nu": corr.ell_nu, "ell_nu_err": corr.ell_nu_err,
+            "ell_nu_grains": corr_g.ell_nu, "ell_nu_grains_err": corr_g.ell_nu_err,
+            "S_p": pst.S_p, "S_p_err": pst.S_p_err, "S_p_moment": pst.S_p_moment,
+            "ell_p": pst.ell_p, "ell_p_err": pst.ell_p_err,
+            "void_fraction": pst.void_fraction, "n_pores": pst.n_pores,
+            # with frames spaced wider than the persistence strain (eta = 0 at 100
+            # frames over a strain of 10) P(eps) has no lag with P >= pmin: the
+            # lifetime estimate stands in, and eps_p_method says so
+            "eps_p": per.eps_p if math.isfinite(per.eps_p) else per.eps_p_mle,
+            "eps_p_err": per.eps_p_err if math.isfinite(per.eps_p) else float("nan"),
+            "eps_p_method": ("fit of P(eps)" if math.isfinite(per.eps_p) else
+                             "contact lifetimes (dump frames too sparse to resolve P(eps))"),
+            "eps_p_mle": per.eps_p_mle,
+            "n_contacts": per.n_contacts,
+            "ell_v": vel.ell_v, "ell_v_err": vel.ell_v_err,
+            "Z": float(zs.mean()), "Z_err": mean_error([zs[b].mean() for b in zblocks]),
+            "parameters": {"rmax_nu": float(nu_acc.edges[-1]), "rmax_v": float(vel_acc.rmax),
+                           "dr": dr, "dr_nu": dr_nu, "nu_field_spacing": spacing, "w": w,
+                           "pixel": pixel, "nblocks": nblocks,
+                           "ell_nu_level": ELL_NU_LEVEL, "component": component,
+                           "profile": profile, "frame_stride": stride,
+                           "ell_v_fit_range": list(vel.fit_range), "eps_p_fit_max": per.fit_max},
+            "curves": {
+                "nu_hist": {"edges": dist.edges, "density": dist.density},
+                "F": {"R": corr.R, "F": corr.F, "F_err": corr.F_err},
+                "F_grains": {"R": corr_g.R, "F": corr_g.F, "F_err": corr_g.F_err},
+                "G": _thin_G(pst.S, pst.G),
+                "P": {"eps": per.eps, "P": per.P, "P_err": per.P_err},
+                "C": {"R": vel.R, "C": vel.C, "C_err": vel.C_err, "amplitude": vel.amplitude},
+                "Z": {"strain": gdot * dt * (np.asarray(csteps) - csteps[0]), "Z": zs},
+            },
+        }
+        return res
 
 
 def finish_analysis(res: dict, out: Path, t_start: float, figures: bool, write: bool) -> dict:

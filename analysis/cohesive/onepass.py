@@ -25,7 +25,9 @@ from . import io
 
 try:                                 # the [analysis] extras
     from MDAnalysis.analysis.base import AnalysisBase
-except ImportError as err:           # noqa: F841 - re-raised on use
+except ImportError as err:
+    # the package imports without MDAnalysis (cohesive summary, fit); using a
+    # family then raises the ImportError the CLI turns into its install line
     _MDA_ERROR = err
 
     class AnalysisBase:              # type: ignore[no-redef]
