@@ -5,17 +5,19 @@ Runs the default shear deck (n = 800, I = 0.1, h0 = 1e-5, gear, tau_c/50)
 at eta = 0, 30, 70 with seeds 1..S (independent random gases) and a fixed
 production strain (target_err 0: a stop on the error itself would bias the
 test), then asks of each quantity X (mu*, nu) and each error estimator
-(``X_err``: the default of fix flow/control, the larger of ``X_err_autocorr``,
-Sokal's autocorrelation window, and ``X_err_blocking``, automated blocking;
-``X_block_err``: independent blocks of strain 1, the estimator of earlier
-versions):
+(``X_err``: the default of fix flow/control, the largest of
+``X_err_autocorr``, Sokal's autocorrelation window, ``X_err_blocking``,
+automated blocking, and ``X_err_batch_ar1``, 8 batch means corrected for
+the AR(1) correlation of neighbouring batches; ``X_err_batch``: the plain
+batch means; ``X_block_err``: independent blocks of strain 1, the
+estimator of early versions):
 
     r = sqrt( N/(N-1) * mean_i ((x_i - xbar)/sigma_i)^2 )
 
 the rms over replicas of the deviation from the replica mean in units of
 the run's own error (the factor N/(N-1) because xbar is estimated from the
-same runs).  Honest error bars give r = 1 (with N = 10 replicas, r scatters
-by about 1/sqrt(2(N-1)) = 0.24 relative); the issue's acceptance is
+same runs).  Honest error bars give r = 1 (with N replicas, r scatters
+by about 1/sqrt(2(N-1)): 0.24 for 10, 0.13 for 30); the issue's acceptance is
 0.8 <= r <= 1.25 for the default estimator.
 
     .venv/bin/python -m bench.replicas [--seeds 10] [--jobs 2] [--out results/replicas]
@@ -43,7 +45,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 STATES = (0, 30, 70)
 QUANTITIES = ("mu_star", "nu")
-ESTIMATORS = ("err", "err_autocorr", "err_blocking", "err_batch", "block_err")
+ESTIMATORS = ("err", "err_autocorr", "err_blocking", "err_batch", "err_batch_ar1", "block_err")
 PARAMS = {"n": 800, "I": 0.1, "h0": 1e-5, "strain": 10, "target_err": 0, "frames": 1}
 
 
@@ -202,18 +204,28 @@ def batch_means(u: np.ndarray, nb: int = 8) -> float:
     return float(m.std(ddof=1) / np.sqrt(nb))
 
 
-def default_error(u: np.ndarray) -> float:
-    """errors max of fix flow/control: the largest available of the three."""
-    e = [x for x in (sokal(u, 5), jonsson(u), batch_means(u, 8)) if math.isfinite(x)]
+def largest(*errors: float) -> float:
+    e = [x for x in errors if math.isfinite(x)]
     return max(e) if e else float("nan")
+
+
+def default_error(u: np.ndarray) -> float:
+    """errors max of fix flow/control: the largest available of Sokal's
+    window, automated blocking and AR(1)-corrected batch means."""
+    return largest(sokal(u, 5), jonsson(u), ar1_batch_means(u, 8))
+
+
+def old_default_error(u: np.ndarray) -> float:
+    """errors max before the AR(1) correction (plain batch means)."""
+    return largest(sokal(u, 5), jonsson(u), batch_means(u, 8))
 
 
 def ar1_batch_means(u: np.ndarray, nb: int = 8) -> float:
     """Batch means corrected for the correlation of neighbouring batches: the
     variance of the mean s_b^2/nb times (1 + rho)/(1 - rho), rho the lag-1
     correlation of the nb batch means (0 if negative), the AR(1) form of a
-    slow mode that one batch does not outlast (a candidate default: not in
-    fix flow/control yet)."""
+    slow mode that one batch does not outlast (errors ar1 of fix
+    flow/control, src/flow_statistics.cpp)."""
     n = len(u) // nb
     if n < 1 or nb < 3:
         return float("nan")
@@ -228,7 +240,7 @@ def fixed_blocks(u: np.ndarray, nb: int) -> float:
     return float(m.std(ddof=1) / np.sqrt(nb))
 
 
-OFFLINE = {"default (largest of 3)": default_error, "sokal c=5": lambda u: sokal(u, 5),
+OFFLINE = {"default (largest of 3)": default_error, "old default": old_default_error, "sokal c=5": lambda u: sokal(u, 5),
            "sokal c=20": lambda u: sokal(u, 20), "blocking": jonsson,
            "8 batches": batch_means, "8 batches AR(1)": ar1_batch_means,
            "5 blocks": lambda u: fixed_blocks(u, 5),
@@ -269,7 +281,8 @@ def offline(out: Path, etas: list[float], strain: float | None = None,
 
 def markdown(res: dict) -> str:
     heads = {"err": "default", "err_autocorr": "autocorr.", "err_blocking": "blocking",
-             "err_batch": "8 batches", "block_err": "blocks of 1"}
+             "err_batch": "8 batches", "err_batch_ar1": "8 batches AR(1)",
+             "block_err": "blocks of 1"}
     lines = ["| η | quantity | replicas | mean | replica std | "
              + " | ".join(f"σ {heads[e]} (mean) | rms {heads[e]}" for e in ESTIMATORS)
              + " | 0.8 ≤ rms ≤ 1.25 (default) |",

@@ -150,7 +150,7 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
       "value NAME v_a [v_b q] ... [steady NAME abs|rel TOL] ... [steady_test halves|trend N] "
       "[production MIN MAX] [transient MAX] [target NAME ERR] [abort LABEL NAME <|> X [max]] "
       "[abort LABEL NAME rising|falling TOL] [after_abort X] [scan MAX] [checkpoint X] "
-      "[label WORD] [window C] [errors autocorr|blocking|max] [series FILE] [stage VAR] "
+      "[label WORD] [window C] [errors autocorr|blocking|batch|ar1|max] [series FILE] [stage VAR] "
       "[event VAR] [outcome VAR] [summary FILE] [record NAME|KEY:VAR|KEY=TEXT ...]";
   if (narg < 9) error->all(FLERR, usage);
 
@@ -308,11 +308,13 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
         error_method = ERR_BLOCKING;
       else if (m == "batch")
         error_method = ERR_BATCH;
+      else if (m == "ar1")
+        error_method = ERR_AR1;
       else if (m == "max")
         error_method = ERR_MAX;
       else
-        error->all(FLERR, "fix flow/control: errors {}: accepted autocorr, blocking, batch, max",
-                   m);
+        error->all(FLERR,
+                   "fix flow/control: errors {}: accepted autocorr, blocking, batch, ar1, max", m);
       iarg += 2;
     } else if (kw == "batches") {
       need(iarg, 1, "batches");
@@ -590,7 +592,7 @@ double FixFlowControl::block_value(const Value &v, const std::vector<double> &su
 
 FixFlowControl::Estimate FixFlowControl::estimate(int k) const
 {
-  Estimate e{NaN, NaN, NaN, NaN, NaN, NaN, NaN, ""};
+  Estimate e{NaN, NaN, NaN, NaN, NaN, NaN, NaN, NaN, NaN, ""};
   const Value &v = values[k];
   if (total_samples == 0) {
     e.why = "no production samples";
@@ -622,20 +624,25 @@ FixFlowControl::Estimate FixFlowControl::estimate(int k) const
   const auto sokal = FlowStatistics::autocorrelation_window(u, window_c);
   const auto blocking = FlowStatistics::automated_blocking(u);
   const auto batch = FlowStatistics::batch_means(u, nbatches);
+  const auto ar1 = FlowStatistics::ar1_batch_means(u, nbatches);
   e.err_autocorr = sokal.err;
   e.err_blocking = blocking.err;
   e.err_batch = batch.err;
+  e.err_ar1 = ar1.err;
+  e.batch_rho = FlowStatistics::batch_lag1_correlation(u, nbatches);
   const FlowStatistics::MeanError *use = error_method == ERR_AUTOCORR ? &sokal
       : error_method == ERR_BLOCKING                                  ? &blocking
-                                                                      : &batch;
+      : error_method == ERR_BATCH                                     ? &batch
+                                                                      : &ar1;
   if (error_method == ERR_MAX) {
-    // the largest of those available; the others' reasons are noted
+    // the largest of those available; the others' reasons are noted.  Plain
+    // batch means are not among them: the AR(1) correction never lowers them
     use = nullptr;
     std::string missing;
     const std::pair<const char *, const FlowStatistics::MeanError *> all[] = {
         {"autocorrelation window", &sokal},
         {"automated blocking", &blocking},
-        {"batch means", &batch}};
+        {"AR(1) batch means", &ar1}};
     for (const auto &m : all) {
       if (!std::isfinite(m.second->err)) {
         missing += fmt::format("{}{}: {}", missing.empty() ? "" : "; ", m.first, m.second->why);
@@ -1316,6 +1323,8 @@ FixFlowControl::summary_items(const std::vector<std::string> &extra) const
     add(v.name + "_err_autocorr", json_number(est[k].err_autocorr));
     add(v.name + "_err_blocking", json_number(est[k].err_blocking));
     add(v.name + "_err_batch", json_number(est[k].err_batch));
+    add(v.name + "_err_batch_ar1", json_number(est[k].err_ar1));
+    add(v.name + "_batch_rho", json_number(est[k].batch_rho));
     add(v.name + "_tau_int", json_number(est[k].tau * sample_every * step_progress));
     add(v.name + "_n_eff", json_number(est[k].neff));
     if (v.c >= 0) {
@@ -1337,11 +1346,12 @@ FixFlowControl::summary_items(const std::vector<std::string> &extra) const
               ? fmt::format("integrated autocorrelation time, Sokal window c = {:g}", window_c)
               : error_method == ERR_BLOCKING ? std::string("automated blocking (Jonsson 2018)")
               : error_method == ERR_BATCH    ? fmt::format("batch means, {} batches", nbatches)
-                                             : fmt::format("the largest of: integrated "
-                                                              "autocorrelation time (Sokal window c "
-                                                              "= {:g}), automated blocking (Jonsson "
-                                                              "2018), batch means ({} batches)",
-                                                           window_c, nbatches)));
+              : error_method == ERR_AR1
+              ? fmt::format("batch means, {} batches, AR(1)-corrected", nbatches)
+              : fmt::format("the largest of: integrated autocorrelation time (Sokal window c = "
+                            "{:g}), automated blocking (Jonsson 2018), AR(1)-corrected batch "
+                            "means ({} batches)",
+                            window_c, nbatches)));
   add(progress_label, json_number(p));
   add("blocks", json_number(static_cast<double>(nb)));
   add("block_" + progress_label, json_number(nb > 0 ? p / nb : NaN));

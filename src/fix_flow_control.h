@@ -50,7 +50,9 @@ class FixFlowControl : public Fix {
   // and for a unit test through the summary)
   struct Estimate {
     double mean, err, tau, neff;
-    double err_autocorr, err_blocking, err_batch;    // the estimators (err: one, or the largest)
+    // the estimators (err: one of them, or the largest)
+    double err_autocorr, err_blocking, err_batch, err_ar1;
+    double batch_rho;      // lag-1 correlation of the batch means
     std::string why;       // err not available: why; else an estimator that was not (errors max)
     double plain = 0.0;    // the mean without the control variate
     double beta = 0.0;     // the control variate's coefficient (0: none)
@@ -105,7 +107,7 @@ class FixFlowControl : public Fix {
   double target_err;
   double window_c;
   int nbatches;    // batch means: batches of the production
-  enum { ERR_AUTOCORR, ERR_BLOCKING, ERR_BATCH, ERR_MAX };
+  enum { ERR_AUTOCORR, ERR_BLOCKING, ERR_BATCH, ERR_AR1, ERR_MAX };
   int error_method;
   std::string series_file;
   std::string stage_var, event_var, outcome_var, summary_file;

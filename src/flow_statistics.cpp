@@ -7,6 +7,7 @@
 
 #include "flow_statistics.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -93,25 +94,64 @@ namespace FlowStatistics {
     return {NaN, NaN, "no blocking level passes the test (the series is too short)"};
   }
 
+  namespace {
+    // the nb means of the last nb * floor(n/nb) samples, their overall mean
+    // and the samples' variance c0; false if there are fewer samples than batches
+    bool batches_of(const std::vector<double> &x, int nb, std::vector<double> &m, double &mean,
+                    double &c0, size_t &used)
+    {
+      const size_t len = nb > 1 ? x.size() / nb : 0;
+      if (len < 1) return false;
+      used = len * nb;
+      const size_t first = x.size() - used;
+      m.assign(nb, 0.0);
+      mean = c0 = 0.0;
+      for (size_t i = first; i < x.size(); ++i) mean += x[i];
+      mean /= static_cast<double>(used);
+      for (size_t i = first; i < x.size(); ++i) {
+        m[(i - first) / len] += x[i] / len;
+        c0 += (x[i] - mean) * (x[i] - mean);
+      }
+      c0 /= static_cast<double>(used);
+      return true;
+    }
+  }    // namespace
+
   MeanError batch_means(const std::vector<double> &x, int nb)
   {
-    const size_t len = nb > 1 ? x.size() / nb : 0;
-    if (len < 1) return {NaN, NaN, "fewer samples than batches"};
-    const size_t first = x.size() - len * nb;
-    std::vector<double> m(nb, 0.0);
-    double c0 = 0.0, mean = 0.0;
-    for (size_t i = first; i < x.size(); ++i) mean += x[i];
-    mean /= static_cast<double>(len * nb);
-    for (size_t i = first; i < x.size(); ++i) {
-      m[(i - first) / len] += x[i] / len;
-      c0 += (x[i] - mean) * (x[i] - mean);
-    }
-    c0 /= static_cast<double>(len * nb);
+    std::vector<double> m;
+    double mean, c0;
+    size_t used;
+    if (!batches_of(x, nb, m, mean, c0, used)) return {NaN, NaN, "fewer samples than batches"};
     double var = 0.0;
     for (double v : m) var += (v - mean) * (v - mean);
     const double var_mean = var / (nb - 1) / nb;
     if (c0 <= 0.0) return {0.0, 1.0, ""};
-    return {std::sqrt(var_mean), var_mean * static_cast<double>(len * nb) / c0, ""};
+    return {std::sqrt(var_mean), var_mean * static_cast<double>(used) / c0, ""};
+  }
+
+  double batch_lag1_correlation(const std::vector<double> &x, int nb)
+  {
+    std::vector<double> m;
+    double mean, c0;
+    size_t used;
+    if (!batches_of(x, nb, m, mean, c0, used)) return NaN;
+    double bm = 0.0;
+    for (double v : m) bm += v;
+    bm /= nb;
+    double s0 = 0.0, s1 = 0.0;
+    for (int b = 0; b < nb; ++b) s0 += (m[b] - bm) * (m[b] - bm);
+    for (int b = 0; b + 1 < nb; ++b) s1 += (m[b] - bm) * (m[b + 1] - bm);
+    return s0 > 0.0 ? s1 / s0 : 0.0;
+  }
+
+  MeanError ar1_batch_means(const std::vector<double> &x, int nb)
+  {
+    const MeanError plain = batch_means(x, nb);
+    if (!std::isfinite(plain.err)) return plain;
+    const double rho = std::min(std::max(batch_lag1_correlation(x, nb), 0.0), AR1_RHO_MAX);
+    const double factor = (1.0 + rho) / (1.0 - rho);
+    return {plain.err * std::sqrt(factor), plain.tau * factor, ""};
   }
 
 }    // namespace FlowStatistics

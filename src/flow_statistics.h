@@ -37,6 +37,19 @@ namespace FlowStatistics {
   // series (the solid fraction's, docs/reproduction.md)
   MeanError batch_means(const std::vector<double> &x, int nb);
 
+  // lag-1 correlation of the nb batch means (as batch_means; NaN if there are
+  // fewer samples than batches)
+  double batch_lag1_correlation(const std::vector<double> &x, int nb);
+
+  // Batch means corrected for the correlation of neighbouring batches: a slow
+  // mode that one batch does not outlast makes the batch means an AR(1)
+  // series of lag-1 correlation rho, whose mean has the variance
+  // s_b^2/nb (1 + rho)/(1 - rho) (nb >> 1).  rho is clipped to
+  // [0, AR1_RHO_MAX]: a negative estimate of 8 batch means is noise, and the
+  // cap keeps one unlucky estimate from inflating the error without bound.
+  constexpr double AR1_RHO_MAX = 0.9;
+  MeanError ar1_batch_means(const std::vector<double> &x, int nb);
+
 }    // namespace FlowStatistics
 }    // namespace LAMMPS_NS
 

@@ -74,7 +74,14 @@ def test_error_and_correlation_time_of_an_ou_process(ou_run):
     assert s["u_err_blocking"] == pytest.approx(analytic, rel=0.4)
     # batch means (8 batches of 25 time units, 7 degrees of freedom: ~27 % scatter)
     assert s["u_err_batch"] == pytest.approx(analytic, rel=0.6)
-    assert s["u_err"] == max(s["u_err_autocorr"], s["u_err_blocking"], s["u_err_batch"])
+    # batches of 25 correlation times are nearly independent: the AR(1)
+    # correction (1 + rho)/(1 - rho), rho clipped to [0, 0.9], is small
+    rho = s["u_batch_rho"]
+    assert -1 < rho < 1
+    factor = (1 + min(max(rho, 0), 0.9)) / (1 - min(max(rho, 0), 0.9))
+    assert s["u_err_batch_ar1"] == pytest.approx(s["u_err_batch"] * math.sqrt(factor), rel=1e-12)
+    assert s["u_err_batch_ar1"] == pytest.approx(analytic, rel=0.8)
+    assert s["u_err"] == max(s["u_err_autocorr"], s["u_err_blocking"], s["u_err_batch_ar1"])
     assert "u_err_note" not in s
     # the mean is 1 within a few of its errors
     assert abs(s["u"] - 1.0) < 4 * analytic
@@ -430,7 +437,7 @@ def test_scan_state_restored_from_a_restart_file(lammps):
     ("after_abort -1", "must be >= 0"),
     ("record steps=3", "the summary has the key steps twice"),
     ("batches 2", "batches = 2: must be >= 4"),
-    ("errors median", "accepted autocorr, blocking, batch, max"),
+    ("errors median", "accepted autocorr, blocking, batch, ar1, max"),
     ("value y v_p control v_x", "value NAME ... control v_c c0"),
     ("value y v_x control v_x 1", "the control variable v_x is one of the value's own"),
 ])
