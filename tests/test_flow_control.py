@@ -57,12 +57,12 @@ fix control all flow/control sample 5 block 2000 progress v_tnow label time &
 @pytest.fixture(scope="module")
 def ou_run(tmp_path_factory):
     work = tmp_path_factory.mktemp("ou")
-    run = run_lammps(ou_deck(), work, timeout=300)
-    return run, json.loads((work / "summary.json").read_text())
+    run = run_lammps(ou_deck(extra="series series.txt"), work, timeout=300)
+    return run, json.loads((work / "summary.json").read_text()), work / "series.txt"
 
 
 def test_error_and_correlation_time_of_an_ou_process(ou_run):
-    _, s = ou_run
+    _, s, _ = ou_run
     T = s["time"]
     assert T == pytest.approx(200, rel=1e-9)
     analytic = math.sqrt(2 * DAMP * KT / (N * T))
@@ -90,15 +90,29 @@ def test_error_and_correlation_time_of_an_ou_process(ou_run):
     assert s["stop_rule"] == "max_time" and s["steady_detected"] == 1
 
 
+def test_the_estimators_equal_an_independent_implementation(ou_run):
+    """The four error estimates of the summary against the numpy/scipy ones
+    of bench/replicas.py on the production bins the fix wrote (series)."""
+    from bench.replicas import _columns, ar1_batch_means, batch_means, jonsson, sokal
+    _, s, series = ou_run
+    u = _columns(series.parent)["u"]
+    assert len(u) >= 64
+    assert s["u"] == pytest.approx(u.mean(), rel=1e-12)
+    for key, value in (("u_err_autocorr", sokal(u, 5)), ("u_err_blocking", jonsson(u)),
+                       ("u_err_batch", batch_means(u, 8)),
+                       ("u_err_batch_ar1", ar1_batch_means(u, 8))):
+        assert s[key] == pytest.approx(value, rel=1e-9), key
+
+
 def test_recorded_numbers_are_json_in_any_spelling(ou_run):
-    _, s = ou_run
+    _, s, _ = ou_run
     assert s["n"] == N and s["x1"] == 0.1 and s["x2"] == 0.1 and s["x3"] == 0.1
     assert s["x4"] is None and "not a finite number" in s["x4_reason"]
     assert s["word"] == "gear"
 
 
 def test_the_screen_shows_progress_and_the_summary(ou_run):
-    run, _ = ou_run
+    run, _, _ = ou_run
     lines = [ln for ln in run.stdout.splitlines() if ln.startswith("flow/control:")]
     assert any("transient block 4" in ln for ln in lines)
     assert any("production block" in ln and "ETA" in ln and "u = " in ln for ln in lines)
