@@ -291,15 +291,18 @@ def test_velocity_correlation_removes_the_sheared_mean_flow():
 
 
 # ------------------------------------------------------------------ contacts
-def synthetic_contacts(rng, slots=1000, nframes=300, every=100, tau=3000.0, s0=100000):
+def synthetic_contacts(rng, slots=1000, nframes=300, every=100, tau=3000.0, s0=100000,
+                       lifetimes="exponential"):
     """Contacts of ``slots`` grain pairs; each pair is in contact all the
-    time, with exponential lifetimes (mean tau steps): a broken contact forms
-    again at once with the same ids and a new birth step."""
+    time, with exponential lifetimes (mean tau steps; or uniform on
+    [0, 2 tau]): a broken contact forms again at once with the same ids and
+    a new birth step."""
     box = io.Box(0.0, 0.0, 10.0, 10.0, 0.0, True)
     steps = s0 + every * np.arange(nframes)
     span = steps[-1] + every - s0 + 5 * tau
     nlife = int(3 * span / tau) + 50
-    life = rng.exponential(tau, (slots, nlife))
+    life = (rng.exponential(tau, (slots, nlife)) if lifetimes == "exponential"
+            else rng.uniform(0.0, 2 * tau, (slots, nlife)))
     start = s0 - rng.uniform(0, 5 * tau, (slots, 1)) + np.cumsum(life, axis=1) - life
     assert np.all(start[:, -1] > steps[-1])
     slot = np.broadcast_to(np.arange(slots)[:, None], life.shape).ravel()
@@ -338,6 +341,45 @@ def test_contact_persistence_of_exponential_lifetimes():
     # frames listed twice (a dump written at a run boundary) are dropped
     again = ms.contact_persistence(frames[:100] + [frames[99]] + frames[100:], dt=dt, gdot=gdot)
     assert np.allclose(again.P, per.P)
+
+
+def test_age_persistence_resolves_eps_p_below_the_frame_interval():
+    """Frames 5 eps_p apart: following contacts over lags sees no lag with
+    P >= 0.05, the ages of the present contacts still give eps_p."""
+    rng = np.random.default_rng(5)
+    dt, gdot, tau = 1e-3, 0.1, 500.0
+    frames = synthetic_contacts(rng, nframes=100, every=2500, tau=tau)
+    expected = gdot * dt * tau                       # 0.05, frames 0.25 apart
+    lags = ms.contact_persistence(frames, dt=dt, gdot=gdot)
+    assert not math.isfinite(lags.eps_p)
+    ages = ms.age_persistence(frames, dt=dt, gdot=gdot)
+    assert ages.P[0] == 1.0 and np.all(np.diff(ages.P) <= 0)
+    assert abs(ages.eps_p / expected - 1) < 0.05, ages.eps_p
+    # the block error is honest: within 3 errors, and a few per cent
+    assert abs(ages.eps_p - expected) < 3 * ages.eps_p_err + 1e-3 * expected
+    assert 0 < ages.eps_p_err < 0.05 * expected
+    assert ages.fit_max > 2.5 * expected             # fitted down to P ~ 0.05, not one point
+    assert abs(ages.mean_age / expected - 1) < 0.05
+    # the lifetimes' estimate only sees half a frame interval
+    assert lags.eps_p_mle == pytest.approx(0.5 * gdot * dt * 2500, rel=0.05)
+
+
+def test_age_persistence_is_the_persistence_of_non_exponential_lifetimes():
+    """Lifetimes uniform on [0, 2 tau]: a contact present at t survives T
+    with P(T) = (1 - T / (2 tau))^2 (the remaining life of a present
+    contact, length-biased), not the lifetimes' own survival 1 - T/(2 tau).
+    The age estimate and the frame-lag estimate both find it."""
+    rng = np.random.default_rng(6)
+    dt, gdot, tau = 1e-3, 0.1, 3000.0
+    frames = synthetic_contacts(rng, nframes=200, every=100, tau=tau, lifetimes="uniform")
+    ages = ms.age_persistence(frames, dt=dt, gdot=gdot)
+    exact = np.clip(1 - ages.eps / (2 * gdot * dt * tau), 0, None) ** 2
+    inside = ages.P > 0.05
+    assert np.all(np.abs(ages.P - exact)[inside] < 4 * ages.P_err[inside] + 0.01)
+    lags = ms.contact_persistence(frames, dt=dt, gdot=gdot)
+    exact_lags = np.clip(1 - lags.eps / (2 * gdot * dt * tau), 0, None) ** 2
+    ok = lags.P > 0.05
+    assert np.all(np.abs(lags.P - exact_lags)[ok] < 0.03)
 
 
 # ------------------------------------------------------------------ one real run
@@ -405,6 +447,9 @@ def test_real_run_analysis(analysed, shear_run):
     assert 0.3 < res["ell_nu"] < 3.0
     assert 0.2 < res["ell_p"] < 3.0
     assert 0.005 < res["eps_p"] < 1.0                    # eps_p < 1 without cohesion
+    assert res["eps_p_method"].startswith("fit of P(eps) from the ages")
+    # P is close to exponential: the mean age (its integral) is near eps_p
+    assert 0.7 < res["eps_p_mean_age"] / res["eps_p"] < 1.5, res["eps_p_mean_age"]
     assert 0.3 < res["ell_v"] < 10.0
     P = np.array(res["curves"]["P"]["P"], float)
     # (past P ~ 1e-3 the few long-lived contacts make the estimate noisy)

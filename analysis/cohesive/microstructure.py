@@ -17,7 +17,10 @@ Per run (bi-periodic Lees-Edwards cell, or any :class:`~cohesive.io.Box`):
   :func:`pore_size_distribution`;
 * persistence of contacts P(eps): proportion of the contacts present at t
   still unbroken at t + T, eps = gdot T, P ~ exp(-eps/eps_p) (section 7.4,
-  figure 12 g-h): :func:`contact_persistence`, :func:`contact_lifetimes`;
+  figure 12 g-h), from the ages of the present contacts at any frame
+  cadence: :func:`age_persistence`; from following contacts over frame
+  lags and from their lifetimes (cross-checks): :func:`contact_persistence`,
+  :func:`contact_lifetimes`;
 * velocity correlation C(R) of eq. (7.2) with a Gaussian weight of width
   w = 0.4 d, C ~ exp(-R/ell_v) (section 7.5, figure 13):
   :func:`velocity_correlation`;
@@ -47,8 +50,9 @@ import numpy as np
 
 from . import io
 from .onepass import RunAnalysis, RunReader
-from .persistence import (ContactLifetimes, ContactPersistence, contact_lifetimes,
-                          contact_persistence, coordination_number)
+from .persistence import (AgePersistence, ContactLifetimes, ContactPersistence,
+                          age_persistence, contact_lifetimes, contact_persistence,
+                          coordination_number)
 from .pores import PORE_PIXEL, PoreStatistics, pore_areas, pore_size_distribution
 from .solid_fraction import (ELL_NU_LEVEL, SolidFractionCorrelation, SolidFractionDistribution,
                              ScalarCorrelation, finish_nu_correlation, nu_fluctuation,
@@ -62,10 +66,10 @@ from .velocity import (VELOCITY_WIDTH, VectorCorrelation, VelocityCorrelation, c
 __all__ = [
     "radical_cell_areas", "local_solid_fraction", "solid_fraction_distribution",
     "solid_fraction_autocorrelation", "pore_areas", "pore_size_distribution",
-    "contact_persistence", "contact_lifetimes", "velocity_fluctuations",
+    "age_persistence", "contact_persistence", "contact_lifetimes", "velocity_fluctuations",
     "velocity_correlation", "coordination_number", "analyze", "register_cli",
     "SolidFractionDistribution", "SolidFractionCorrelation", "PoreStatistics",
-    "ContactPersistence", "ContactLifetimes", "VelocityCorrelation",
+    "AgePersistence", "ContactPersistence", "ContactLifetimes", "VelocityCorrelation",
 ]
 
 
@@ -100,7 +104,8 @@ def analyze(run_dir: str | Path, frames: int | None = None, out: str | Path | No
     dict
         delta_nu, ell_nu, ell_p, eps_p, ell_v (lengths in d, strains), each
         with ``*_err`` (standard error over ``nblocks`` blocks of frames), and
-        nu_mean (mean of nu_i), nu_global (sum pi r^2 / area), S_p, eps_p_mle,
+        nu_mean (mean of nu_i), nu_global (sum pi r^2 / area), S_p, eps_p_method,
+        eps_p_lags (frame lags; NaN if the frames do not resolve it), eps_p_mle,
         void_fraction, Z, Z_err, n_frames, n_grains, gdot, timestep,
         analysis_seconds, parameters, files, and "curves" (the data of the
         figures).  Written to ``out/microstructure.json`` if ``write``.
@@ -189,12 +194,13 @@ class Microstructure(RunAnalysis):
         pst = pore_size_distribution(self._pores, nblocks=nblocks, box_areas=self._box_areas)
         vel = finish_velocity(self._vel_acc, (1.0, None), 0.05, nblocks, self.component)
         per = contact_persistence(self._contact_frames, self.dt, self.gdot, nblocks=nblocks)
+        ages = age_persistence(self._contact_frames, self.dt, self.gdot, nblocks=nblocks)
         zs = np.array([2.0 * len(c) / self._n_grains for c in self._contact_frames])
         csteps = [c.step for c in self._contact_frames]
-        self.results.microstructure = self._indicators(dist, corr, corr_g, pst, vel, per, zs,
+        self.results.microstructure = self._indicators(dist, corr, corr_g, pst, vel, per, ages, zs,
                                                        csteps)
 
-    def _indicators(self, dist, corr, corr_g, pst, vel, per, zs, csteps) -> dict:
+    def _indicators(self, dist, corr, corr_g, pst, vel, per, ages, zs, csteps) -> dict:
         """The numbers and curves of :func:`analyze` from the estimators' results."""
         gdot, dt, nblocks = self.gdot, self.dt, self.nblocks
         nus, nu_acc, vel_acc = self._nus, self._nu_acc, self._vel_acc
@@ -217,14 +223,17 @@ class Microstructure(RunAnalysis):
             "S_p": pst.S_p, "S_p_err": pst.S_p_err, "S_p_moment": pst.S_p_moment,
             "ell_p": pst.ell_p, "ell_p_err": pst.ell_p_err,
             "void_fraction": pst.void_fraction, "n_pores": pst.n_pores,
-            # with frames spaced wider than the persistence strain (eta = 0 at 100
-            # frames over a strain of 10) P(eps) has no lag with P >= pmin: the
-            # lifetime estimate stands in, and eps_p_method says so
-            "eps_p": per.eps_p if math.isfinite(per.eps_p) else per.eps_p_mle,
-            "eps_p_err": per.eps_p_err if math.isfinite(per.eps_p) else float("nan"),
-            "eps_p_method": ("fit of P(eps)" if math.isfinite(per.eps_p) else
-                             "contact lifetimes (dump frames too sparse to resolve P(eps))"),
+            # P(eps) from the ages of the present contacts resolves any eps_p;
+            # following contacts over frame lags (eps_p_lags) only an eps_p
+            # longer than the frame interval (not eta = 0 at 100 frames over a
+            # strain of 10), and so does the lifetimes' exponential estimate
+            # (eps_p_mle; half the frame interval when the frames are sparse)
+            "eps_p": ages.eps_p, "eps_p_err": ages.eps_p_err,
+            "eps_p_method": "fit of P(eps) from the ages of the contacts present in each frame",
+            "eps_p_mean_age": ages.mean_age, "eps_p_mean_age_err": ages.mean_age_err,
+            "eps_p_lags": per.eps_p, "eps_p_lags_err": per.eps_p_err,
             "eps_p_mle": per.eps_p_mle,
+            "contact_frame_interval_strain": gdot * dt * frame_interval_steps(csteps),
             "n_contacts": per.n_contacts,
             "ell_v": vel.ell_v, "ell_v_err": vel.ell_v_err,
             "Z": float(zs.mean()), "Z_err": mean_error([zs[b].mean() for b in zblocks]),
@@ -233,18 +242,25 @@ class Microstructure(RunAnalysis):
                            "pixel": pixel, "nblocks": nblocks,
                            "ell_nu_level": ELL_NU_LEVEL, "component": component,
                            "profile": profile, "frame_stride": stride,
-                           "ell_v_fit_range": list(vel.fit_range), "eps_p_fit_max": per.fit_max},
+                           "ell_v_fit_range": list(vel.fit_range), "eps_p_fit_max": ages.fit_max,
+                           "eps_p_lags_fit_max": per.fit_max},
             "curves": {
                 "nu_hist": {"edges": dist.edges, "density": dist.density},
                 "F": {"R": corr.R, "F": corr.F, "F_err": corr.F_err},
                 "F_grains": {"R": corr_g.R, "F": corr_g.F, "F_err": corr_g.F_err},
                 "G": _thin_G(pst.S, pst.G),
-                "P": {"eps": per.eps, "P": per.P, "P_err": per.P_err},
+                "P": {"eps": ages.eps, "P": ages.P, "P_err": ages.P_err},
+                "P_lags": {"eps": per.eps, "P": per.P, "P_err": per.P_err},
                 "C": {"R": vel.R, "C": vel.C, "C_err": vel.C_err, "amplitude": vel.amplitude},
                 "Z": {"strain": gdot * dt * (np.asarray(csteps) - csteps[0]), "Z": zs},
             },
         }
         return res
+
+
+def frame_interval_steps(steps) -> float:
+    """Steps between the first two contact frames (NaN for one frame)."""
+    return float(steps[1] - steps[0]) if len(steps) > 1 else float("nan")
 
 
 def finish_analysis(res: dict, out: Path, t_start: float, figures: bool, write: bool) -> dict:
@@ -348,13 +364,16 @@ def plot_figures(res: dict, out: str | Path) -> list[Path]:
 
     fig, ax = plt.subplots(figsize=(5, 3.6))
     eps, P = arr(cur["P"]["eps"]), arr(cur["P"]["P"])
-    ax.semilogy(eps, P, ".", ms=3)
+    ax.semilogy(eps, P, ".", ms=3, label="ages of present contacts")
+    if "P_lags" in cur and len(cur["P_lags"]["eps"]) > 1:
+        ax.semilogy(arr(cur["P_lags"]["eps"]), arr(cur["P_lags"]["P"]), "s", ms=3, mfc="none",
+                    label="followed over frame lags")
     if res["eps_p"] is not None:
         ax.semilogy(eps, np.exp(-eps / res["eps_p"]), "r-", lw=0.8,
                     label=rf"$\varepsilon_p$ = {res['eps_p']:.3f}")
         ax.legend()
     ax.set(xlabel=r"strain $\varepsilon = \dot\gamma T$", ylabel=r"P($\varepsilon$)",
-           title=title, ylim=(1e-3, 1.2))
+           title=title, ylim=(1e-3, 1.2), xlim=(0, 1.05 * eps.max() if len(eps) else 1))
     save(fig, "P")
 
     fig, ax = plt.subplots(figsize=(5, 3.6))

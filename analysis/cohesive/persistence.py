@@ -1,8 +1,31 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """Persistence of contacts, Rognon et al. section 7.4 (figure 12 g-h): the
 proportion P(eps) of the contacts present at t still unbroken at t + T,
-eps = gdot T, P ~ exp(-eps/eps_p); the lifetimes of the contacts as a
-cross-check; and the coordination number Z (section 7.1, figure 11)."""
+eps = gdot T, P ~ exp(-eps/eps_p); and the coordination number Z (section
+7.1, figure 11).
+
+Three estimates of P(eps) and eps_p from a contact dump:
+
+- :func:`age_persistence` (the default of the analysis): in a steady flow
+  the age t - birth of a contact present at t has the distribution of its
+  remaining life (a present contact of lifetime L is at a uniformly
+  distributed point of it, so age and remaining life are exchangeable), so
+  P(eps) is the fraction of the present contacts older than eps.  The birth
+  column of compute contact/local gives every age to the step, so P(eps) is
+  resolved at any frame cadence (eta = 0: eps_p ~ 0.05 against frames 0.1
+  apart in strain).
+- :func:`contact_persistence`: the same P from following the contacts from
+  frame to frame (lags of whole frame intervals); a cross-check where the
+  frames resolve eps_p.
+- the exponential-lifetime estimate ``eps_p_mle`` of :func:`contact_lifetimes`,
+  from the exposure between the first and the last sighting: it needs
+  frames much closer than the lifetimes (a contact seen once counts half a
+  frame interval, so with sparse frames eps_p_mle is half the frame
+  interval whatever the flow: 0.05 for frames 0.1 apart in strain).
+
+The mean age of the present contacts (the integral of P) is a fourth,
+model-free scale, equal to eps_p when P is exponential.
+"""
 
 from __future__ import annotations
 
@@ -28,6 +51,21 @@ class ContactPersistence:
     eps_p_mle: float         #: exponential estimate from the lifetimes (contact_lifetimes)
     fit_max: float           #: largest lag of the fit
     n_contacts: int          #: distinct contacts (id pair and birth)
+    n_frames: int
+
+
+@dataclass
+class AgePersistence:
+    """P(eps) from the ages of the contacts present in each frame."""
+    eps: np.ndarray          #: strain grid (0 ... beyond the age with P = pmin)
+    P: np.ndarray            #: fraction of the present contacts older than eps
+    P_err: np.ndarray        #: standard error over blocks of frames
+    eps_p: float             #: P ~ exp(-eps/eps_p), fit of ln P through 0
+    eps_p_err: float
+    fit_max: float           #: largest eps of the fit
+    mean_age: float          #: mean age of the present contacts = integral of P (= eps_p if exponential)
+    mean_age_err: float
+    n_observations: int      #: contacts x frames
     n_frames: int
 
 
@@ -110,7 +148,9 @@ def contact_lifetimes(contact_frames: Iterable[Contacts], dt: float = 1.0,
     ContactLifetimes
         Per-contact arrays, and ``eps_p_mle`` = gdot dt x (observed exposure
         from first sighting) / (number of observed breaks), the maximum
-        likelihood strain scale of exponential lifetimes with censoring.
+        likelihood strain scale of exponential lifetimes with censoring,
+        when the frames are much closer than the lifetimes (otherwise about
+        half the frame interval, module docstring).
     """
     keys, code, fidx, steps = _contact_table(contact_frames)
     return _lifetimes(keys, code, fidx, steps, dt, gdot)
@@ -185,6 +225,75 @@ def contact_persistence(contact_frames: Iterable[Contacts], dt: float, gdot: flo
     fit_max = float(eps[fit].max()) if fit.any() else float("nan")
     return ContactPersistence(eps, P, P_err, den, eps_p, mean_error(epsb), life.eps_p_mle,
                               fit_max, len(keys), nf)
+
+
+def contact_ages(contact_frames: Iterable[Contacts], dt: float, gdot: float) -> list[np.ndarray]:
+    """Ages gdot dt (step - birth) in strain of the contacts of each frame
+    (repeated frames dropped)."""
+    ages, last = [], None
+    for c in contact_frames:
+        if c.step == last:
+            continue
+        last = c.step
+        ages.append(gdot * dt * (c.step - np.asarray(c.birth, dtype=float)))
+    if not ages:
+        raise ValueError("no contact frames")
+    if any(np.any(a < 0) for a in ages):
+        raise ValueError("contact births after the frame's step: the dump's birth column "
+                         "does not count in this run's steps")
+    return ages
+
+
+def _older_than(ages: np.ndarray, eps: np.ndarray) -> np.ndarray:
+    """Fraction of ``ages`` >= each eps (1 at eps = 0: a contact born at the
+    frame's step is present)."""
+    s = np.sort(ages)
+    return 1.0 - np.searchsorted(s, eps, side="left") / max(len(s), 1)
+
+
+def age_persistence(contact_frames: Iterable[Contacts], dt: float, gdot: float,
+                    pmin: float = 0.05, npoints: int = 100,
+                    nblocks: int = NBLOCKS) -> AgePersistence:
+    """Persistence of contacts P(eps) (section 7.4) from the contacts' ages.
+
+    P(eps) = fraction of the contacts present in a frame whose age
+    gdot dt (step - birth) exceeds eps, over all frames: in a steady state
+    the proportion of the contacts present at t still unbroken at t + T
+    (module docstring).  eps_p from a least-squares fit of ln P = -eps/eps_p
+    through the origin over the grid points with P >= ``pmin``; its error
+    from ``nblocks`` blocks of frames.
+
+    Parameters
+    ----------
+    contact_frames : iterable of Contacts
+        Frames of a steady flow, at any cadence.
+    dt, gdot : float
+        Time step and shear rate (summary.json "timestep", "gdot" or "I").
+    pmin : float
+        Smallest P of the fit.
+    npoints : int
+        Points of the eps grid, 0 to the age that a fraction pmin/2 exceeds.
+    """
+    ages = contact_ages(contact_frames, dt, gdot)
+    everything = np.concatenate(ages)
+    if everything.size == 0:
+        raise ValueError("no contacts in the contact frames")
+    top = float(np.quantile(everything, 1.0 - 0.5 * pmin))
+    eps = np.linspace(0.0, top if top > 0 else 1.0, npoints + 1)
+    P = _older_than(everything, eps)
+    fit = leading_run(P >= pmin)
+    eps_p = exp_scale_through_origin(eps[fit], P[fit])
+    Pb, epsb, meanb = [], [], []
+    for b in frame_blocks(len(ages), nblocks):
+        block = np.concatenate([ages[k] for k in b])
+        p = _older_than(block, eps)
+        Pb.append(p)
+        epsb.append(exp_scale_through_origin(eps[fit], p[fit]))
+        meanb.append(block.mean() if block.size else np.nan)
+    fit_max = float(eps[fit].max()) if fit.any() else float("nan")
+    return AgePersistence(eps, P, mean_error(np.asarray(Pb)), eps_p, mean_error(epsb), fit_max,
+                          float(everything.mean()), mean_error(meanb), int(everything.size),
+                          len(ages))
 
 
 def coordination_number(contact_frames: Iterable[Contacts], n_grains: int) -> np.ndarray:
