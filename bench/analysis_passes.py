@@ -5,9 +5,11 @@
     .venv/bin/python -m bench.analysis_passes RUN_DIR [RUN_DIR ...] [--json FILE]
 
 For each run directory: the number of times each dump is opened (every
-``open`` of the file, MDAnalysis's included), the bytes the process read
-while analysing (``rchar`` of /proc/self/io) in units of the two dumps'
-size ("passes": 2 would be each dump read once), and the wall time of each
+``open`` of the file, MDAnalysis's included), the bytes read from each
+dump (every read of its file objects, MDAnalysis's included) in units of
+its size ("reads": 1 is the dump read once; "passes", both dumps' bytes
+over their sizes; the process's ``rchar`` counted the imports of the
+libraries too, so earlier figures were higher), and the wall time of each
 family (analysis.json ``seconds``).  It runs the analysis in this process,
 without figures, and leaves analysis.json in the run directory.
 """
@@ -22,14 +24,6 @@ import time
 from pathlib import Path
 
 
-def _rchar() -> int:
-    with open("/proc/self/io") as fh:
-        for line in fh:
-            if line.startswith("rchar:"):
-                return int(line.split()[1])
-    return 0
-
-
 def measure(run_dir: Path, frames: int | None = None) -> dict:
     from cohesive.analyze import analyze_run
 
@@ -38,8 +32,60 @@ def measure(run_dir: Path, frames: int | None = None) -> dict:
              "contacts": run_dir / summary.get("dump_contacts", "dump.contacts")}
     sizes = {k: p.stat().st_size for k, p in dumps.items()}
     opens = {k: 0 for k in dumps}
+    read = {k: 0 for k in dumps}
     targets = {str(p.resolve()): k for k, p in dumps.items()}
     real_open, real_io_open = builtins.open, _io.open
+
+    class Counted:
+        """A dump's file object that counts the bytes (characters) read from
+        it, whoever reads: MDAnalysis, the contact stream, the checks."""
+
+        def __init__(self, fh, key):
+            self._fh, self._key = fh, key
+
+        def __getattr__(self, name):
+            return getattr(self._fh, name)
+
+        def _count(self, data):
+            read[self._key] += len(data)
+            return data
+
+        def read(self, *args):
+            return self._count(self._fh.read(*args))
+
+        def readline(self, *args):
+            return self._count(self._fh.readline(*args))
+
+        def read1(self, *args):
+            return self._count(self._fh.read1(*args))
+
+        def readinto(self, buf):
+            n = self._fh.readinto(buf)
+            read[self._key] += n or 0
+            return n
+
+        def readinto1(self, buf):
+            n = self._fh.readinto1(buf)
+            read[self._key] += n or 0
+            return n
+
+        def readlines(self, *args):
+            lines = self._fh.readlines(*args)
+            read[self._key] += sum(map(len, lines))
+            return lines
+
+        def __iter__(self):
+            for line in self._fh:
+                yield self._count(line)
+
+        def __next__(self):
+            return self._count(next(self._fh))
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return self._fh.__exit__(*exc)
 
     def counting(opener):
         def wrapped(file, *args, **kwargs):
@@ -47,21 +93,29 @@ def measure(run_dir: Path, frames: int | None = None) -> dict:
                 key = targets.get(str(Path(file).resolve()))
             except TypeError:              # a file descriptor
                 key = None
+            fh = opener(file, *args, **kwargs)
             if key:
                 opens[key] += 1
-            return opener(file, *args, **kwargs)
+                return Counted(fh, key)
+            return fh
         return wrapped
 
+    # MDAnalysis opens plain files for reading with its picklable open
+    from MDAnalysis.lib import util as mda_util
+    real_mda_open = mda_util.pickle_open
     builtins.open, _io.open = counting(real_open), counting(real_io_open)
+    mda_util.pickle_open = counting(real_mda_open)
     try:
-        read0, t0 = _rchar(), time.perf_counter()
+        t0 = time.perf_counter()
         result = analyze_run(run_dir, figures=False, progress=False, frames=frames)
-        wall, read = time.perf_counter() - t0, _rchar() - read0
+        wall = time.perf_counter() - t0
     finally:
         builtins.open, _io.open = real_open, real_io_open
+        mda_util.pickle_open = real_mda_open
     return {"run_dir": str(run_dir), "grains": summary.get("n"),
             "frames": summary.get("frames"), "dump_bytes": sizes, "opens": opens,
-            "bytes_read": read, "passes": read / sum(sizes.values()), "wall_s": wall,
+            "bytes_read": read, "passes": sum(read.values()) / sum(sizes.values()),
+            "reads": {k: read[k] / sizes[k] for k in dumps}, "wall_s": wall,
             "seconds": result.get("seconds")}
 
 
@@ -77,7 +131,8 @@ def main(argv=None) -> int:
         print(f"{r['run_dir']}: n = {r['grains']}, "
               f"dumps {sum(r['dump_bytes'].values()) / 1e6:.1f} MB;"
               f" opens: atoms {r['opens']['atoms']}, contacts {r['opens']['contacts']};"
-              f" read {r['passes']:.1f} x the dumps; {r['wall_s']:.1f} s ("
+              f" read: atoms {r['reads']['atoms']:.2f}, contacts {r['reads']['contacts']:.2f}"
+              f" times, {r['passes']:.2f} x the dumps in all; {r['wall_s']:.1f} s ("
               + ", ".join(f"{k} {v:.1f}" for k, v in (r["seconds"] or {}).items()) + ")")
     if args.json:
         from cohesive.io import write_json

@@ -156,10 +156,10 @@ def test_one_pass_equals_each_family_alone(shear_run):
 
 
 def test_analyze_reads_each_dump_once(shear_run, tmp_path):
-    """cohesive analyze opens the contact dump twice (the check of the run
-    directory, then the one pass) and reads the dumps' bytes at most 4.5
-    times in all: the check, MDAnalysis's index of the atom frames, the
-    pass over both (before the one pass: 8 opens and 17 times the bytes)."""
+    """cohesive analyze reads the contact dump once and the atom dump twice:
+    MDAnalysis's index of its frames (a line scan when the Universe opens)
+    and the one pass, which also checks the run (before the one pass: 21
+    and 8 times; with a separate check of the run: 3 and 2)."""
     import shutil
     sys.path.insert(0, str(REPO))
     from bench.analysis_passes import measure
@@ -167,8 +167,9 @@ def test_analyze_reads_each_dump_once(shear_run, tmp_path):
     shutil.copytree(shear_run, run)
     m = measure(run, frames=5)       # the pass reads every frame; the costly
     #                                   spatial indicators only 5 of them
-    assert m["opens"]["contacts"] <= 2, m
-    assert m["passes"] <= 4.5, m
+    # (the checks read the first frame of each dump again: ~1 % at 100 frames)
+    assert 1.0 <= m["reads"]["contacts"] < 1.05, m
+    assert 2.0 <= m["reads"]["atoms"] < 2.1, m
 
 
 def test_fit_cli_on_runs(shear_run, tmp_path):

@@ -292,11 +292,15 @@ def test_check_run_accepts_a_good_run_and_analyze_runs(tmp_path):
                     r"dump.atoms.lammpstrj: 7"),
     ("other steps", r"dump.contacts: its 2 frames do not match"),
     ("truncated", r"dump.contacts: truncated at step 10"),
+    ("extra contact frame", r"dump.contacts: its 3 frames do not match the 2 frames"),
+    ("atoms change", r"the number of atoms changes between frames"),
     ("no summary", r"summary.json: no summary"),
     ("summary without eta", r"summary.json: missing numeric keys eta"),
     ("no contact dump", r"dump.contacts: contact dump not found"),
 ])
 def test_check_run_rejects(tmp_path, case, match):
+    """The same errors from the check of a whole run directory and from the
+    one pass, which checks the dumps as it reads them."""
     run = good_run(tmp_path)
     atoms, contacts = run / "dump.atoms.lammpstrj", run / "dump.contacts"
     if case == "empty atoms":
@@ -319,6 +323,15 @@ def test_check_run_rejects(tmp_path, case, match):
     elif case == "truncated":
         text = contacts.read_text().splitlines()
         contacts.write_text("\n".join(text[:-1]) + "\n")
+    elif case == "extra contact frame":
+        write_contact_dump(contacts, [0, 10, 20], ROWS)
+    elif case == "atoms change":
+        with open(atoms, "a") as fh:           # a third frame of 3 atoms
+            tail = run / "tail"
+            write_atom_dump(tail, [20], POS[:3], RAD[:3])
+            fh.write(tail.read_text())
+        tail.unlink()
+        write_contact_dump(contacts, [0, 10, 20], ROWS)
     elif case == "no summary":
         (run / "summary.json").unlink()
     elif case == "summary without eta":

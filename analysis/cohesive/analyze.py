@@ -54,10 +54,11 @@ def analyze_run(run_dir: str | Path, figures: bool = True, progress: bool = True
     else:
         from . import microstructure, network, pictures, rheology
         from .onepass import OnePass, RunReader
-        # the dumps checked once, then read once for every family (issue 15)
+        from .runcheck import SUMMARY_KEYS
+        # the dumps read once for every family, and checked as they are read
+        # (issue 15)
         t0 = time.perf_counter()
-        network.check_run(run_dir)
-        reader = RunReader(run_dir)
+        reader = RunReader(run_dir, summary_keys=SUMMARY_KEYS)
         families = {"rheology": rheology.Rheology(reader),
                     "microstructure": microstructure.Microstructure(reader, frames=frames),
                     "network": network.Network(reader)}

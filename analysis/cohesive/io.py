@@ -17,6 +17,7 @@ MDAnalysis; :func:`iter_frames` is the one place that touches the reader.
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from dataclasses import dataclass
@@ -220,14 +221,25 @@ def iter_contacts(path: str | Path, progress: bool = False) -> Iterator[Contacts
                 break
             if not line.startswith("ITEM: TIMESTEP"):
                 continue
-            step = int(fh.readline())
-            fh.readline()                       # ITEM: NUMBER OF ENTRIES
-            count = int(fh.readline())
-            box = read_box(fh.readline(), fh)   # ITEM: BOX BOUNDS ...
+            try:
+                step = int(fh.readline())
+                fh.readline()                       # ITEM: NUMBER OF ENTRIES
+                count = int(fh.readline())
+                box = read_box(fh.readline(), fh)   # ITEM: BOX BOUNDS ...
+            except (ValueError, IndexError):
+                raise ValueError(f"{path}: malformed frame header") from None
             names = fh.readline().split()[2:]   # ITEM: ENTRIES ...
-            rows = [fh.readline() for _ in range(count)]
-            table = (np.loadtxt(rows, ndmin=2) if count else
-                     np.zeros((0, len(CONTACT_COLUMNS))))
+            rows = list(itertools.islice(fh, count))
+            if len(rows) < count or (count and not rows[-1].endswith("\n")):
+                raise ValueError(f"{path}: truncated at step {step} ({len(rows)} of {count} rows)")
+            try:
+                table = (np.loadtxt(rows, ndmin=2) if count else
+                         np.zeros((0, len(CONTACT_COLUMNS))))
+            except ValueError as err:
+                raise ValueError(f"{path}: unreadable rows at step {step} ({err})") from None
+            if table.shape[1] != len(names):
+                raise ValueError(f"{path}: step {step} has {table.shape[1]} values per row "
+                                 f"for {len(names)} columns")
             cols = {name: table[:, k] for k, name in enumerate(names)}
             if bar is not None:
                 bar.update(fh.tell() - bar.n) if hasattr(fh, "tell") else None

@@ -58,10 +58,8 @@ paper's section 8 figures: 14 (normal forces), 16 (angular distributions),
 from __future__ import annotations
 
 import argparse
-import itertools
-import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence, Union
 
@@ -69,15 +67,16 @@ import numpy as np
 
 from . import io as cio
 from .onepass import RunAnalysis, RunReader
+from . import runcheck
+from .runcheck import SUMMARY_KEYS
+
+#: the checks of a whole run directory (moved to :mod:`cohesive.runcheck`)
+check_run = runcheck.check_run
 from .stats import block_error
 
 #: imposed pressure and mean diameter of the decks (inputs/lib/params.in)
 P_DECK = 1.0
 D_DECK = 1.0
-
-#: columns the analysis needs in each dump ("id" and "type" besides io's)
-ATOM_REQUIRED = ("id", "type") + cio.ATOM_COLUMNS
-CONTACT_REQUIRED = cio.CONTACT_COLUMNS
 
 ContactFrames = Union[cio.Contacts, Iterable[cio.Contacts]]
 
@@ -384,158 +383,6 @@ def stiffness_number(contact_frames: ContactFrames, kn: float, d: float = D_DECK
     return float(pool.Ne.mean() / kn / d)
 
 
-# ---------------------------------------------------------------- validation
-
-@dataclass
-class RunFiles:
-    """What :func:`check_run` found in a run directory."""
-    run_dir: Path
-    atoms: Path
-    contacts: Path
-    summary: dict | None
-    steps: list[int]
-    n_atoms: int
-    atom_ids: np.ndarray = field(repr=False)
-    contact_counts: list[int] = field(default_factory=list)
-
-
-def _scan_dump(path: Path, kind: str, required: Sequence[str],
-               id_columns: Sequence[str] = ()) -> dict:
-    """Frames of a LAMMPS text dump: steps, counts, columns, first-frame data and
-    the ``id_columns`` of every frame.  Raises ValueError naming the file."""
-    if not path.is_file():
-        raise ValueError(f"{path}: {kind} dump not found")
-    if path.stat().st_size == 0:
-        raise ValueError(f"{path}: {kind} dump is empty")
-    steps, counts, ids, first = [], [], [], None
-    columns = None
-    with open(path) as fh:
-        line = fh.readline()
-        while line:
-            if not line.startswith("ITEM: TIMESTEP"):
-                line = fh.readline()
-                continue
-            try:
-                step = int(fh.readline())
-                fh.readline()                        # ITEM: NUMBER OF ...
-                count = int(fh.readline())
-            except ValueError:
-                raise ValueError(f"{path}: malformed frame header after "
-                                 f"{len(steps)} frames") from None
-            head = fh.readline()
-            if head.startswith("ITEM: BOX BOUNDS"):
-                for _ in range(3):
-                    fh.readline()
-                head = fh.readline()
-            if not (head.startswith("ITEM: ATOMS") or head.startswith("ITEM: ENTRIES")):
-                raise ValueError(f"{path}: frame of step {step} has no ATOMS/ENTRIES line")
-            cols = head.split()[2:]
-            if columns is None:
-                columns = cols
-                missing = [c for c in required if c not in cols]
-                if missing:
-                    raise ValueError(f"{path}: {kind} dump lacks columns "
-                                     f"{', '.join(missing)} (has: {' '.join(cols)})")
-            elif cols != columns:
-                raise ValueError(f"{path}: columns change at step {step}")
-            rows = list(itertools.islice(fh, count))
-            if len(rows) < count:
-                raise ValueError(f"{path}: truncated at step {step} "
-                                 f"({len(rows)} of {count} rows)")
-            want = [columns.index(c) for c in id_columns]
-            if first is None or want:
-                try:
-                    table = (np.loadtxt(rows, ndmin=2) if count
-                             else np.zeros((0, len(columns))))
-                except ValueError as err:
-                    raise ValueError(f"{path}: unreadable rows at step {step} ({err})") from None
-                if table.shape[1] != len(columns):
-                    raise ValueError(f"{path}: step {step} has {table.shape[1]} values "
-                                     f"per row for {len(columns)} columns")
-                if first is None:
-                    first = {c: table[:, k] for k, c in enumerate(columns)}
-                if want:
-                    ids.append(table[:, want].astype(np.int64))
-            steps.append(step)
-            counts.append(count)
-            line = fh.readline()
-    if not steps:
-        raise ValueError(f"{path}: no frames (no 'ITEM: TIMESTEP'): not a LAMMPS text dump")
-    return {"steps": steps, "counts": counts, "columns": columns, "first": first, "ids": ids}
-
-
-def check_run(run_dir: str | Path, require_summary: bool = True) -> RunFiles:
-    """Check a run directory before analysing it; raise ValueError naming the
-    file and the problem: missing, empty or truncated dumps, missing columns,
-    a 3D dump, atom count changing between frames, contact and atom dumps
-    with different steps, contact ids absent from the atom dump, and (with
-    ``require_summary``) a summary.json without eta and h0."""
-    run_dir = Path(run_dir)
-    if not run_dir.is_dir():
-        raise ValueError(f"{run_dir}: not a directory")
-    summary = None
-    spath = run_dir / "summary.json"
-    if spath.is_file():
-        try:
-            summary = json.loads(spath.read_text())
-        except json.JSONDecodeError as err:
-            raise ValueError(f"{spath}: not valid JSON ({err})") from None
-    if require_summary:
-        if summary is None:
-            raise ValueError(f"{spath}: no summary (did the run finish?)")
-        missing = [k for k in ("eta", "h0") if not isinstance(summary.get(k), (int, float))]
-        if missing:
-            raise ValueError(f"{spath}: missing numeric keys {', '.join(missing)}")
-    names = summary or {}
-    apath = run_dir / names.get("dump_atoms", "dump.atoms.lammpstrj")
-    cpath = run_dir / names.get("dump_contacts", "dump.contacts")
-
-    atoms = _scan_dump(apath, "atom", ATOM_REQUIRED)
-    first = atoms["first"]
-    if len(set(atoms["counts"])) != 1:
-        raise ValueError(f"{apath}: the number of atoms changes between frames "
-                         f"({min(atoms['counts'])} to {max(atoms['counts'])})")
-    if atoms["counts"][0] == 0:
-        raise ValueError(f"{apath}: frames without atoms")
-    scale = max(float(np.ptp(first["x"])), float(np.ptp(first["y"])), 1.0)
-    # a 2D run has z = const and vz = omegax = omegay = 0 (fix enforce2d)
-    three_d = [c for c in ("z",) if c in first and np.ptp(first[c]) > 1e-9 * scale]
-    three_d += [c for c in ("vz", "omegax", "omegay") if c in first
-                and np.max(np.abs(first[c]), initial=0.0) > 0]
-    if three_d:
-        c = three_d[0]
-        raise ValueError(f"{apath}: a 3D dump ({c} is not {'constant' if c == 'z' else 'zero'}"
-                         f": {first[c].min():g} to {first[c].max():g}); "
-                         "the analysis is for 2D disks (dimension 2)")
-    atom_ids = np.sort(first["id"].astype(np.int64))
-    if len(np.unique(atom_ids)) != len(atom_ids):
-        raise ValueError(f"{apath}: duplicate atom ids")
-
-    cont = _scan_dump(cpath, "contact", CONTACT_REQUIRED, id_columns=("id1", "id2"))
-    if "bz" in cont["columns"]:
-        raise ValueError(f"{cpath}: a 3D contact dump (column bz); the analysis is for 2D disks")
-    if cont["steps"] != atoms["steps"]:
-        only_a = sorted(set(atoms["steps"]) - set(cont["steps"]))[:3]
-        only_c = sorted(set(cont["steps"]) - set(atoms["steps"]))[:3]
-        raise ValueError(f"{cpath}: its {len(cont['steps'])} frames do not match the "
-                         f"{len(atoms['steps'])} frames of {apath.name} (steps only in the "
-                         f"atom dump: {only_a}, only in the contact dump: {only_c})")
-    for step, pair in zip(cont["steps"], cont["ids"]):
-        if pair.size == 0:
-            continue
-        flat = pair.ravel()
-        k = np.minimum(np.searchsorted(atom_ids, flat), len(atom_ids) - 1)
-        unknown = np.unique(flat[atom_ids[k] != flat])
-        if unknown.size:
-            raise ValueError(f"{cpath}: contact ids of step {step} are not atoms of "
-                             f"{apath.name}: {', '.join(map(str, unknown[:5]))}"
-                             + (" ..." if unknown.size > 5 else ""))
-        if np.any(pair[:, 0] == pair[:, 1]):
-            raise ValueError(f"{cpath}: a contact of a grain with itself at step {step}")
-    return RunFiles(run_dir, apath, cpath, summary, atoms["steps"], atoms["counts"][0],
-                    atom_ids, cont["counts"])
-
-
 # ---------------------------------------------------------------- analysis of a run
 
 def analyze(run_dir: str | Path, nbins: int = 36, bins: int = 50, weight: str = "force",
@@ -557,8 +404,7 @@ def analyze(run_dir: str | Path, nbins: int = 36, bins: int = 50, weight: str = 
     Made for the bi-periodic deck (inputs/shear.in): with walls
     (shear_walls.in) the stresses are those of the whole cell, wall layers
     included, not the deck's bulk mu*."""
-    check_run(run_dir)
-    family = Network(RunReader(run_dir), nbins=nbins, bins=bins, weight=weight,
+    family = Network(RunReader(run_dir, summary_keys=SUMMARY_KEYS), nbins=nbins, bins=bins, weight=weight,
                      keep_frames=keep_frames, verbose=progress).run()
     return family.results.network
 

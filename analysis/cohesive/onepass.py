@@ -3,7 +3,11 @@
 
 :class:`RunReader` opens a run directory once: its summary, the atom dump
 as one MDAnalysis ``Universe`` (MDAnalysis indexes the frames once), and the
-contact dump as a stream read once, in step with the atom frames.  Each
+contact dump as a stream read once, in step with the atom frames.  It checks
+the run as it reads (:mod:`cohesive.runcheck`: the first frame of each dump
+when it opens them, each atom frame's header and each contact frame as the
+pass reaches them, and at the end of a full pass that no contact frame is
+left over), so that no separate pass is needed to validate the dumps.  Each
 family of analyses is an MDAnalysis ``AnalysisBase`` (``_prepare``,
 ``_single_frame``, ``_conclude``, ``.results``) built on a reader
 (:class:`RunAnalysis`): alone, ``Rheology(reader).run(start, stop, step)``;
@@ -17,11 +21,10 @@ MDAnalysis's float32 positions shifted to the origin.
 
 from __future__ import annotations
 
-import json
 import warnings
 from pathlib import Path
 
-from . import io
+from . import io, runcheck
 
 try:                                 # the [analysis] extras
     from MDAnalysis.analysis.base import AnalysisBase
@@ -43,38 +46,65 @@ class RunReader:
     contact frame of the same step, from a stream that moves forward (each
     contact frame is parsed once, those between two atom frames of a strided
     pass once and dropped; a second pass over the reader starts the stream
-    again)."""
+    again).  ``summary_keys``: numbers summary.json must hold (the contact
+    network needs eta and h0)."""
 
-    def __init__(self, run_dir: str | Path, require_summary: bool = True):
+    def __init__(self, run_dir: str | Path, require_summary: bool = True,
+                 summary_keys: tuple[str, ...] = ()):
         self.run_dir = Path(run_dir)
-        spath = self.run_dir / "summary.json"
-        if not self.run_dir.is_dir():
-            raise ValueError(f"{self.run_dir}: not a directory")
-        self.summary: dict = {}
-        if spath.is_file():
-            try:
-                self.summary = json.loads(spath.read_text())
-            except json.JSONDecodeError as err:
-                raise ValueError(f"{spath}: not valid JSON ({err})") from None
-        elif require_summary:
-            raise ValueError(f"{spath}: no summary (did the run finish?)")
-        self.atoms_path = self.run_dir / self.summary.get("dump_atoms", "dump.atoms.lammpstrj")
-        self.contacts_path = self.run_dir / self.summary.get("dump_contacts", "dump.contacts")
-        if not self.atoms_path.is_file() or self.atoms_path.stat().st_size == 0:
-            raise ValueError(f"{self.atoms_path}: atom dump missing or empty")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            self.universe = io.open_atoms(self.atoms_path)
+        self.summary: dict = runcheck.read_summary(self.run_dir, require_summary,
+                                                   summary_keys) or {}
+        self.atoms_path, self.contacts_path = runcheck.dump_paths(self.run_dir, self.summary)
+        first = runcheck.scan_dump(self.atoms_path, "atom", runcheck.ATOM_REQUIRED, max_frames=1)
+        self.n_atoms = first["counts"][0]
+        self.atom_ids = runcheck.check_first_atom_frame(self.atoms_path, first["first"],
+                                                        self.n_atoms)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                self.universe = io.open_atoms(self.atoms_path)
+        except (ValueError, IndexError, EOFError, OSError) as err:
+            raise ValueError(f"{self.atoms_path}: not readable as a LAMMPS dump ({err})") from None
         self.trajectory = self.universe.trajectory
         self._header = open(self.atoms_path)
+        self.steps = [self._header_step(k) for k in range(len(self.trajectory))]
+        self._check_nothing_after_last_frame()
+        self._step_set = set(self.steps)
         self._frame_key = None
         self._frame = None
         self._contact_iter = None
         self._contact = None
+        self._contact_steps: list[int] = []
+        self._contacts_checked = False
 
-    @property
-    def has_contacts(self) -> bool:
-        return self.contacts_path.is_file() and self.contacts_path.stat().st_size > 0
+    def _header_step(self, k: int) -> int:
+        """The step in the header of atom frame k (and a check of that header:
+        frame boundaries are where MDAnalysis put them only if every frame has
+        the first frame's number of atoms)."""
+        self._header.seek(self.trajectory._offsets[k])
+        lines = [self._header.readline() for _ in range(4)]
+        try:
+            ok = lines[0].startswith("ITEM: TIMESTEP") and int(lines[3]) == self.n_atoms
+            step = int(lines[1])
+        except ValueError:
+            ok = False
+        if not ok:
+            raise ValueError(f"{self.atoms_path}: frame {k} does not start where a frame of "
+                             f"{self.n_atoms} atoms ends: the number of atoms changes between "
+                             "frames, or the dump is damaged")
+        return step
+
+    def _check_nothing_after_last_frame(self) -> None:
+        """MDAnalysis indexes whole frames of the first frame's size and drops
+        what is left: a last frame with fewer atoms, or an incomplete one."""
+        self._header.seek(self.trajectory._offsets[-1])
+        for _ in range(self.n_atoms + 9):
+            self._header.readline()
+        extra = sum(1 for _ in self._header)
+        if extra:
+            raise ValueError(f"{self.atoms_path}: {extra} line(s) after the last whole frame of "
+                             f"{self.n_atoms} atoms: the number of atoms changes between "
+                             "frames, or the last frame is incomplete")
 
     def box(self, ts) -> io.Box:
         """The box of a timestep, from its frame header (MDAnalysis keeps the
@@ -94,24 +124,51 @@ class RunReader:
     def contacts(self, ts) -> io.Contacts:
         """The contact frame of the step of ``ts``.  The contact dump is read
         forward once: frames before that step (a strided pass) are passed
-        over; a ValueError names both files if the step is missing."""
+        over; each frame read is checked (runcheck); a ValueError names both
+        files if the frames of the two dumps differ."""
         step = int(ts.data.get("step", ts.frame))
         if self._contact is not None and self._contact.step == step:
             return self._contact
         if self._contact is not None and step < self._contact.step:
             self._contact_iter = None           # a new pass: read the dump again
         if self._contact_iter is None:
-            if not self.has_contacts:
-                raise ValueError(f"{self.contacts_path}: contact dump missing or empty")
-            self._contact_iter = io.iter_contacts(self.contacts_path)
+            self._open_contacts()
         for c in self._contact_iter:
+            self._check_contact_frame(c)
             if c.step == step:
                 self._contact = c
                 return c
             if c.step > step:
                 break
-        raise ValueError(f"{self.contacts_path}: no contact frame of step {step} (atom frame "
-                         f"{ts.frame} of {self.atoms_path})")
+        raise runcheck.frames_mismatch(self.contacts_path, self.atoms_path,
+                                       self._contact_steps, self.steps)
+
+    def _open_contacts(self) -> None:
+        if not self._contacts_checked:
+            head = runcheck.scan_dump(self.contacts_path, "contact", runcheck.CONTACT_REQUIRED,
+                                      max_frames=1)
+            runcheck.check_contact_columns(self.contacts_path, head["columns"])
+            self._contacts_checked = True
+        self._contact_iter = io.iter_contacts(self.contacts_path)
+        self._contact_steps = []
+
+    def _check_contact_frame(self, c: io.Contacts) -> None:
+        self._contact_steps.append(c.step)
+        if c.step not in self._step_set:
+            raise runcheck.frames_mismatch(self.contacts_path, self.atoms_path,
+                                           self._contact_steps, self.steps)
+        runcheck.check_contact_ids(self.contacts_path, self.atoms_path, c.step, c.id1, c.id2,
+                                   self.atom_ids)
+
+    def finish_pass(self) -> None:
+        """After a pass over every atom frame that read the contacts: no
+        contact frame may be left (a contact dump longer than the atom dump)."""
+        if self._contact_iter is None:
+            return
+        for c in self._contact_iter:
+            self._contact_steps.append(c.step)
+            raise runcheck.frames_mismatch(self.contacts_path, self.atoms_path,
+                                           self._contact_steps, self.steps)
 
     def last(self) -> tuple[io.Frame | None, io.Contacts | None]:
         """The last frame a pass read and its contacts (the picture of
@@ -122,6 +179,10 @@ class RunReader:
         self._header.close()
 
 
+def _full_pass(start, stop, step, frames) -> bool:
+    return frames is None and not start and stop is None and step in (None, 1)
+
+
 class RunAnalysis(AnalysisBase):
     """A family of analyses over a :class:`RunReader`'s frames (MDAnalysis
     ``AnalysisBase``: ``run(start, stop, step)``, ``.results``)."""
@@ -129,6 +190,12 @@ class RunAnalysis(AnalysisBase):
     def __init__(self, reader: RunReader, verbose: bool = False):
         super().__init__(reader.trajectory, verbose=verbose)
         self.reader = reader
+
+    def run(self, start=None, stop=None, step=None, frames=None, verbose=None, **kwargs):
+        super().run(start=start, stop=stop, step=step, frames=frames, verbose=verbose, **kwargs)
+        if _full_pass(start, stop, step, frames):
+            self.reader.finish_pass()
+        return self
 
     @property
     def frame(self) -> io.Frame:
@@ -149,6 +216,12 @@ class OnePass(AnalysisBase):
         super().__init__(reader.trajectory, verbose=verbose)
         self.reader = reader
         self.analyses = list(analyses)
+
+    def run(self, start=None, stop=None, step=None, frames=None, verbose=None, **kwargs):
+        super().run(start=start, stop=stop, step=step, frames=frames, verbose=verbose, **kwargs)
+        if _full_pass(start, stop, step, frames):
+            self.reader.finish_pass()
+        return self
 
     def _prepare(self):
         for a in self.analyses:

@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from . import io
-from .network import check_run, pressure_shear, stress_from_contacts
+from .network import pressure_shear, stress_from_contacts
+from .runcheck import SUMMARY_KEYS
 from .onepass import RunAnalysis, RunReader
 from .profiles import ProfileAccumulator
 from .stats import block_error, mean_error
@@ -156,11 +157,11 @@ class Rheology(RunAnalysis):
 
     @classmethod
     def of_run(cls, run_dir: str | Path, progress: bool = False, **kwargs) -> "Rheology":
-        """Check the run directory (:func:`~cohesive.network.check_run`) and
-        run the family over all its frames."""
-        if kwargs.get("contacts", True):
-            check_run(run_dir)
-        return cls(RunReader(run_dir), verbose=progress, **kwargs).run()
+        """Run the family over all the frames of a run directory (checked as
+        they are read; with contacts summary.json needs eta and h0, as
+        :func:`~cohesive.runcheck.check_run`)."""
+        keys = SUMMARY_KEYS if kwargs.get("contacts", True) else ()
+        return cls(RunReader(run_dir, summary_keys=keys), verbose=progress, **kwargs).run()
 
     def _prepare(self):
         self._rows = []
