@@ -489,6 +489,34 @@ def test_control_variate_removes_what_follows_a_variable_of_known_mean(lammps):
     assert s["x_err"] < s["y_err"] / 10
 
 
+def test_errors_ar1_on_a_slow_mode(lammps):
+    """x = sin(2 pi step / 4000) over a production of 4000 steps in 8
+    batches: neighbouring batch means are strongly correlated (a mode as
+    slow as the production), plain batch means take them as independent.
+    `errors ar1` reports the batch error times sqrt((1 + rho)/(1 - rho)),
+    rho the lag-1 correlation of the 8 batch means, computed here from the
+    samples."""
+    fix = ("fix control all flow/control sample 10 block 50 progress v_p label step "
+           "value x v_x transient 200 production 4000 4000 errors ar1 summary out.json\n")
+    variables = "variable x equal sin(2*PI*step/4000)\n"
+    run = lammps(deck(fix, variables))
+    s = json.loads((run.workdir / "out.json").read_text())
+    first = int(round(s["steps"] - s["production_steps"]))
+    x = [math.sin(2 * math.pi * k / 4000) for k in range(first + 10, int(s["steps"]) + 1, 10)]
+    assert len(x) == 400
+    m = [sum(x[50 * b:50 * b + 50]) / 50 for b in range(8)]
+    mbar = sum(m) / 8
+    dm = [v - mbar for v in m]
+    rho = sum(a * b for a, b in zip(dm, dm[1:])) / sum(v * v for v in dm)
+    assert rho > 0.5                         # the test means something
+    plain = math.sqrt(sum(v * v for v in dm) / 7 / 8)
+    assert s["x_batch_rho"] == pytest.approx(rho, rel=1e-9)
+    assert s["x_err_batch"] == pytest.approx(plain, rel=1e-9)
+    factor = (1 + min(rho, 0.9)) / (1 - min(rho, 0.9))
+    assert s["x_err"] == s["x_err_batch_ar1"] == pytest.approx(plain * math.sqrt(factor), rel=1e-9)
+    assert "AR(1)" in s["error_method"]
+
+
 def test_a_restart_file_of_another_definition_is_refused(lammps):
     """The state's sums are per sampled variable: a fix that samples the same
     number of variables in another order (as the decks do since mu*'s
