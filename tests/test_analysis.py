@@ -167,7 +167,8 @@ def test_analyze_reads_each_dump_once(shear_run, tmp_path):
     shutil.copytree(shear_run, run)
     m = measure(run, frames=5)       # the pass reads every frame; the costly
     #                                   spatial indicators only 5 of them
-    # (the checks read the first frame of each dump again: ~1 % at 100 frames)
+    # (MDAnalysis reads the first frame again when it opens the dump: ~1 %
+    # each time at 100 frames)
     assert 1.0 <= m["reads"]["contacts"] < 1.05, m
     assert 2.0 <= m["reads"]["atoms"] < 2.1, m
 

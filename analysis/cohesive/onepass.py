@@ -55,10 +55,11 @@ class RunReader:
         self.summary: dict = runcheck.read_summary(self.run_dir, require_summary,
                                                    summary_keys) or {}
         self.atoms_path, self.contacts_path = runcheck.dump_paths(self.run_dir, self.summary)
-        first = runcheck.scan_dump(self.atoms_path, "atom", runcheck.ATOM_REQUIRED, max_frames=1)
-        self.n_atoms = first["counts"][0]
-        self.atom_ids = runcheck.check_first_atom_frame(self.atoms_path, first["first"],
-                                                        self.n_atoms)
+        head = runcheck.scan_dump(self.atoms_path, "atom", runcheck.ATOM_REQUIRED,
+                                  header_only=True)
+        self.n_atoms = head["counts"][0]
+        if self.n_atoms == 0:
+            raise ValueError(f"{self.atoms_path}: frames without atoms")
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -66,10 +67,22 @@ class RunReader:
         except (ValueError, IndexError, EOFError, OSError) as err:
             raise ValueError(f"{self.atoms_path}: not readable as a LAMMPS dump ({err})") from None
         self.trajectory = self.universe.trajectory
+        # the first frame as MDAnalysis read it when it opened the dump (the
+        # rows again only for columns that MDAnalysis does not keep)
+        if {"omegax", "omegay"} & set(head["columns"]):
+            first = runcheck.scan_dump(self.atoms_path, "atom", runcheck.ATOM_REQUIRED,
+                                       max_frames=1)["first"]
+        else:
+            ts = self.trajectory[0]
+            first = {"id": self.universe.atoms.ids, "x": ts.data["x"], "y": ts.data["y"],
+                     "z": ts.positions[:, 2].astype(float)}
+            if "vz" in head["columns"] and ts.has_velocities:
+                first["vz"] = ts.velocities[:, 2].astype(float)
+        self.atom_ids = runcheck.check_first_atom_frame(self.atoms_path, first, self.n_atoms)
         self._header = open(self.atoms_path)
         self.steps = [self._header_step(k) for k in range(len(self.trajectory))]
-        self._check_nothing_after_last_frame()
         self._step_set = set(self.steps)
+        self._size = self.atoms_path.stat().st_size
         self._frame_key = None
         self._frame = None
         self._contact_iter = None
@@ -96,13 +109,10 @@ class RunReader:
 
     def _check_nothing_after_last_frame(self) -> None:
         """MDAnalysis indexes whole frames of the first frame's size and drops
-        what is left: a last frame with fewer atoms, or an incomplete one."""
-        self._header.seek(self.trajectory._offsets[-1])
-        for _ in range(self.n_atoms + 9):
-            self._header.readline()
-        extra = sum(1 for _ in self._header)
-        if extra:
-            raise ValueError(f"{self.atoms_path}: {extra} line(s) after the last whole frame of "
+        what is left (a last frame with fewer atoms, or an incomplete one):
+        once it has read the last frame, its file must be at the end."""
+        if self.trajectory._file.tell() != self._size:
+            raise ValueError(f"{self.atoms_path}: lines after the last whole frame of "
                              f"{self.n_atoms} atoms: the number of atoms changes between "
                              "frames, or the last frame is incomplete")
 
@@ -117,6 +127,8 @@ class RunReader:
     def frame(self, ts) -> io.Frame:
         """The :class:`~cohesive.io.Frame` of ``ts`` (built once)."""
         if self._frame_key != ts.frame:
+            if ts.frame == len(self.trajectory) - 1:
+                self._check_nothing_after_last_frame()
             self._frame = io.frame_from_ts(self.universe, ts, self.box(ts))
             self._frame_key = ts.frame
         return self._frame
@@ -146,7 +158,7 @@ class RunReader:
     def _open_contacts(self) -> None:
         if not self._contacts_checked:
             head = runcheck.scan_dump(self.contacts_path, "contact", runcheck.CONTACT_REQUIRED,
-                                      max_frames=1)
+                                      header_only=True)
             runcheck.check_contact_columns(self.contacts_path, head["columns"])
             self._contacts_checked = True
         self._contact_iter = io.iter_contacts(self.contacts_path)

@@ -78,10 +78,12 @@ def dump_paths(run_dir: str | Path, summary: dict | None) -> tuple[Path, Path]:
 
 
 def scan_dump(path: Path, kind: str, required: Sequence[str],
-              id_columns: Sequence[str] = (), max_frames: int | None = None) -> dict:
+              id_columns: Sequence[str] = (), max_frames: int | None = None,
+              header_only: bool = False) -> dict:
     """Frames of a LAMMPS text dump (the first ``max_frames``, default all):
     steps, counts, columns, first-frame data and the ``id_columns`` of every
-    frame.  Raises ValueError naming the file."""
+    frame; with ``header_only`` the first frame's header alone (no data).
+    Raises ValueError naming the file."""
     if not path.is_file():
         raise ValueError(f"{path}: {kind} dump not found")
     if path.stat().st_size == 0:
@@ -117,6 +119,9 @@ def scan_dump(path: Path, kind: str, required: Sequence[str],
                                      f"{', '.join(missing)} (has: {' '.join(cols)})")
             elif cols != columns:
                 raise ValueError(f"{path}: columns change at step {step}")
+            if header_only:
+                return {"steps": [step], "counts": [count], "columns": columns, "first": None,
+                        "ids": []}
             rows = list(itertools.islice(fh, count))
             if len(rows) < count:
                 raise ValueError(f"{path}: truncated at step {step} "
