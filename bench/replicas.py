@@ -279,6 +279,39 @@ def offline(out: Path, etas: list[float], strain: float | None = None,
     return rows
 
 
+def pooled(out: Path, etas: list[float], quantity: str = "nu",
+           windows=(0.5, 1, 2, 3, 5, 8)) -> list[dict]:
+    """What one production does not show: the autocorrelation of a quantity
+    pooled over the replicas about their grand mean, its integrated
+    correlation time for windows of ``windows`` strain with the standard
+    error it implies for one production, against the replica spread; and
+    the correlation across replicas of the means of the first and second
+    halves (0 without a mode as slow as half a production)."""
+    rows = []
+    for eta in etas:
+        runs = sorted((out / f"eta{eta:g}").glob("seed*/series.txt"))
+        if len(runs) < 3:
+            continue
+        series = [_columns(r.parent) for r in runs]
+        strain = json.loads((runs[0].parent / "summary.json").read_text())["strain"]
+        n = min(len(c[quantity]) for c in series)
+        X = np.array([c[quantity][:n] for c in series])
+        D = X - X.mean()
+        var = float((D ** 2).mean())
+        per_bin = strain / n
+        row = {"eta": eta, "replicas": len(runs), "replica_std": float(X.mean(axis=1).std(ddof=1)),
+               "halves_correlation": float(np.corrcoef(X[:, :n // 2].mean(1),
+                                                       X[:, n // 2:].mean(1))[0, 1])}
+        for w in windows:
+            W = int(round(w / per_bin))
+            acf = np.array([(D[:, :n - k] * D[:, k:]).mean() for k in range(W + 1)]) / var
+            tau = 1 + 2 * acf[1:].sum()
+            row[f"W{w:g}"] = {"acf": float(acf[-1]), "tau_int_strain": float(tau * per_bin),
+                              "sigma": float(np.sqrt(var * tau / n))}
+        rows.append(row)
+    return rows
+
+
 def markdown(res: dict) -> str:
     heads = {"err": "default", "err_autocorr": "autocorr.", "err_blocking": "blocking",
              "err_batch": "8 batches", "err_batch_ar1": "8 batches AR(1)",
@@ -320,11 +353,22 @@ def main(argv=None) -> int:
                     help="with --offline: only the first TRUNCATE strain of each production")
     ap.add_argument("--seed-range", default=None, metavar="FIRST:LAST",
                     help="with --offline: only the replicas of these seeds")
+    ap.add_argument("--pooled", action="store_true",
+                    help="no runs: the autocorrelation of nu pooled over the replicas' series.txt")
     ap.add_argument("--deckdir", default=str(ROOT / "inputs"),
                     help="the decks (default inputs/; pass a copy to edit inputs/ while this runs)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     etas = [float(x) for x in args.etas.split(",")]
+    if args.pooled:
+        for r in pooled(out, etas):
+            print(f"eta {r['eta']:g}: {r['replicas']} replicas, replica std {r['replica_std']:.5f}, "
+                  f"halves correlation {r['halves_correlation']:+.2f}")
+            for k, v in r.items():
+                if k.startswith("W"):
+                    print(f"   window {k[1:]} strain: acf {v['acf']:+.3f}, tau_int "
+                          f"{v['tau_int_strain']:.2f} strain, sigma of one production {v['sigma']:.5f}")
+        return 0
     if args.offline:
         seeds = (tuple(int(x) for x in args.seed_range.split(":")) if args.seed_range
                  else None)
