@@ -312,6 +312,65 @@ def pooled(out: Path, etas: list[float], quantity: str = "nu",
     return rows
 
 
+# ---------------------------------------------------------------- groups
+# the error of a grid point run as k replicas (cohesive sweep, replicas = k):
+# the larger of the runs' own errors combined and the replicas' scatter
+# (sweep.replica_row), judged on disjoint groups of k replicas
+
+def _summaries(folders: list[Path], eta: float) -> list[dict]:
+    """The replicas' summaries of one state from several folders, one per seed."""
+    seen: dict[int, dict] = {}
+    for folder in folders:
+        for path in sorted((folder / f"eta{eta:g}").glob("seed*/summary.json")):
+            s = json.loads(path.read_text())
+            seen.setdefault(s["seed"], s)
+    return [seen[k] for k in sorted(seen)]
+
+
+def grouped(folders: list[Path], etas: list[float], k: int = 4, partitions: int = 2000,
+            seed: int = 0) -> list[dict]:
+    """r of replicated points: the replicas of a state cut into disjoint
+    groups of k (a grid point of ``replicas = k`` each), each group's mean and
+    error by :func:`cohesive.sweep.replica_row`, r over the groups as in
+    :func:`rms_ratio`.  One partition of N replicas gives only N/k groups,
+    whose r scatters widely (with 12 groups an honest error lands in
+    0.8-1.25 about 6 times in 10); r is therefore given as sqrt(mean r^2)
+    over ``partitions`` random partitions (seeded: reproducible), which
+    keeps all the information of the N replicas, with the r of the
+    partition in seed order beside it.  The same for the runs' own errors
+    combined alone (``within``) and the scatter alone (``scatter``)."""
+    sys.path.insert(0, str(ROOT / "analysis"))
+    from cohesive.sweep import replica_row
+    rng = np.random.default_rng(seed)
+    rows = []
+    for eta in etas:
+        runs = _summaries(folders, eta)
+        n = len(runs)
+        g = n // k
+        if g < 3:
+            continue
+        cuts = [np.arange(g * k).reshape(g, k)] + [rng.permutation(n)[:g * k].reshape(g, k)
+                                                   for _ in range(partitions)]
+        for q in QUANTITIES:
+            fake = [{"sweep": "s", "key": f"g_{j}", "group": "g", "replica": j, "run_dir": "",
+                     q: s[q], q + "_err": s[q + "_err"]} for j, s in enumerate(runs)]
+            r2 = {"default": [], "within": [], "scatter": []}
+            for cut in cuts:
+                agg = [replica_row([fake[j] for j in grp]) for grp in cut]
+                x = [a[q] for a in agg]
+                for name, col in (("default", q + "_err"), ("within", q + "_err_within"),
+                                  ("scatter", q + "_err_scatter")):
+                    r2[name].append(rms_ratio(x, [a[col] for a in agg]) ** 2)
+            row = {"eta": eta, "quantity": q, "replicas": n, "k": k, "groups": g,
+                   "partitions": partitions}
+            for name, v in r2.items():
+                row[f"r_{name}"] = math.sqrt(float(np.mean(v[1:])))
+                row[f"r_{name}_seed_order"] = math.sqrt(v[0])
+            row["pass"] = bool(0.8 <= row["r_default"] <= 1.25)
+            rows.append(row)
+    return rows
+
+
 def markdown(res: dict) -> str:
     heads = {"err": "default", "err_autocorr": "autocorr.", "err_blocking": "blocking",
              "err_batch": "8 batches", "err_batch_ar1": "8 batches AR(1)",
@@ -355,11 +414,40 @@ def main(argv=None) -> int:
                     help="with --offline: only the replicas of these seeds")
     ap.add_argument("--pooled", action="store_true",
                     help="no runs: the autocorrelation of nu pooled over the replicas' series.txt")
+    ap.add_argument("--groups", type=int, default=0, metavar="K",
+                    help="no runs: the error of grid points of K replicas (cohesive sweep "
+                    "replicas = K) judged on disjoint groups of the replicas")
+    ap.add_argument("--folders", default=None, metavar="DIR,DIR",
+                    help="with --groups: the replicas' folders (default --out)")
+    ap.add_argument("--groups-out", default=None, metavar="DIR",
+                    help="with --groups: also write groupsK.json and groupsK.md there")
     ap.add_argument("--deckdir", default=str(ROOT / "inputs"),
                     help="the decks (default inputs/; pass a copy to edit inputs/ while this runs)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     etas = [float(x) for x in args.etas.split(",")]
+    if args.groups:
+        folders = [Path(f) for f in (args.folders.split(",") if args.folders else [args.out])]
+        rows = grouped(folders, etas, args.groups)
+        lines = [f"replicated points of k = {args.groups} replicas (cohesive sweep), "
+                 f"from {', '.join(str(f) for f in folders)}: r over disjoint groups, "
+                 f"sqrt(mean r^2) over {rows[0]['partitions'] if rows else 0} random "
+                 "partitions (in brackets: the partition in seed order)", "",
+                 "| η | quantity | replicas | groups | r default | r own errors combined | "
+                 "r scatter alone | 0.8 ≤ r ≤ 1.25 |", "|---|---|---|---|---|---|---|---|"]
+        for r in rows:
+            cell = lambda n: f"{r['r_' + n]:.2f} ({r['r_' + n + '_seed_order']:.2f})"
+            lines.append(f"| {r['eta']:g} | {r['quantity']} | {r['replicas']} | {r['groups']} | "
+                         f"{cell('default')} | {cell('within')} | {cell('scatter')} | "
+                         f"{'yes' if r['pass'] else 'NO'} |")
+        text = "\n".join(lines) + "\n"
+        if args.groups_out:
+            dest = Path(args.groups_out)
+            dest.mkdir(parents=True, exist_ok=True)
+            (dest / f"groups{args.groups}.json").write_text(json.dumps(rows, indent=1) + "\n")
+            (dest / f"groups{args.groups}.md").write_text(text)
+        print(text)
+        return 0 if rows and all(r["pass"] for r in rows) else 1
     if args.pooled:
         for r in pooled(out, etas):
             print(f"eta {r['eta']:g}: {r['replicas']} replicas, replica std {r['replica_std']:.5f}, "

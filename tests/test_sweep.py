@@ -300,8 +300,11 @@ def test_campaign_files_of_the_repository(tmp_path):
     """The reduced grid as docs/reproduction.md states it; the full grid of
     section 4.4 (6 I x 36 eta, 0 <= eta <= 85, h0 = 1e-5) as one Slurm array."""
     reduced = sweep.load_campaign(INPUTS / "campaigns" / "reduced.toml", results=tmp_path)
-    grid = [p for p in reduced.points if p.sweep == "plane_shear"]
+    grid = [p for p in reduced.points if p.sweep == "plane_shear" and p.replica == 0]
     assert len(grid) == 36
+    # 4 replicas in the plane-shear sweeps, single runs between walls and down the chute
+    for p in reduced.points:
+        assert p.replicas == (1 if p.deck in ("walls", "chute") else 4), p.ident
     assert {p.variables["I"] for p in grid} == {"0.01", "0.025", "0.05", "0.1", "0.2", "0.3"}
     assert {p.variables["h0"] for p in grid} == {"1e-05"}
     # production to a target error of mu*, continued from the neighbours (but the chute)
@@ -312,13 +315,16 @@ def test_campaign_files_of_the_repository(tmp_path):
             assert (v["target_err"], v["min_strain"], v["max_strain"]) == ("0.02", "10", "20")
             assert "strain" not in v and "from" not in v
     roots = [p.ident for p in reduced.points if p.continuation and p.predecessor is None]
-    assert roots == ["plane_shear/I0.01_eta0", "small_eta/eta0.5", "frictionless/eta0",
-                     "walls/point"]
+    seeds = [""] + [f"_seed{s}" for s in (3026, 4026, 5026)]
+    assert sorted(roots) == sorted([f"plane_shear/I0.01_eta0{s}" for s in seeds]
+                                   + [f"small_eta/eta0.5{s}" for s in seeds]
+                                   + [f"frictionless/eta0{s}" for s in seeds] + ["walls/point"])
     # reduced_fixed: the same points, a fixed strain of 10 from random gases
     fixed = sweep.load_campaign(INPUTS / "campaigns" / "reduced_fixed.toml", results=tmp_path)
     assert fixed.name == "reduced_fixed"
-    assert [p.ident for p in fixed.points] == [p.ident for p in reduced.points]
-    for p, q in zip(fixed.points, reduced.points):
+    single = [p for p in reduced.points if p.replica == 0]
+    assert [p.ident for p in fixed.points] == [p.ident for p in single]
+    for p, q in zip(fixed.points, single):
         assert not p.continuation and p.predecessor is None
         if p.deck != "chute":
             assert (p.variables["target_err"], p.variables["min_strain"]) == ("0", "10")
@@ -692,3 +698,119 @@ def test_compare_campaigns_on_fake_tables(tmp_path):
     assert saved["totals"] == json.loads(json.dumps(res["totals"]))
     proc = _cohesive("sweep-compare", a_dir, tmp_path / "none", check=False, cwd=tmp_path)
     assert proc.returncode == 2 and "no such table" in proc.stderr
+
+
+# ---------------------------------------------------------------- replicas
+
+REPLICATED = CHAINED.replace("checkpoint = 1\n", "checkpoint = 1\nreplicas = 4\n")
+
+
+def test_replicas_plan(tmp_path):
+    """replicas = k: replica 0 is the grid point itself (same key, same
+    parameters: a campaign that adds replicas keeps its runs), replica r the
+    same with seed + 1000 r in its key and variables; each replica index is
+    its own chain of continued points."""
+    plain = _points(CHAINED, tmp_path)
+    pts = _points(REPLICATED, tmp_path)
+    assert len(pts) == 4 * len(plain)
+    for ident, p in plain.items():
+        assert pts[ident].params() == p.params() and pts[ident].replica == 0
+        assert pts[ident].predecessor == p.predecessor
+    for r, seed in enumerate((3026, 4026, 5026), start=1):
+        q = pts[f"shear/I0.2_eta10_seed{seed}"]
+        assert (q.replica, q.replicas, q.group) == (r, 4, "I0.2_eta10")
+        assert q.variables == {**plain["shear/I0.2_eta10"].variables, "seed": str(seed)}
+        assert q.predecessor == f"shear/I0.2_eta0_seed{seed}"
+        assert pts[f"shear/I0.3_eta0_seed{seed}"].predecessor == f"shear/I0.2_eta0_seed{seed}"
+        assert pts[f"shear/I0.2_eta0_seed{seed}"].predecessor is None
+    # the first seed from vars.seed
+    pts = _points(REPLICATED.replace("frames = 10", "frames = 10, seed = 7"), tmp_path)
+    assert {p.variables["seed"] for p in pts.values() if p.group == "I0.2_eta0"} == \
+        {"7", "1007", "2007", "3007"}
+
+
+BAD_REPLICAS = [
+    ("replicas = 0", "replicas = 0: must be a whole number >= 1"),
+    ("replicas = 2.5", "replicas = 2.5: must be a whole number >= 1"),
+    ("replicas = true", "replicas = True: must be a whole number >= 1"),
+    ('replicas = 4\ngrid = { seed = [1, 2] }', "the replicas set the seeds; give the first in vars.seed"),
+]
+
+
+@pytest.mark.parametrize("line, expected", BAD_REPLICAS, ids=[e for _, e in BAD_REPLICAS])
+def test_bad_replicas(tmp_path, line, expected):
+    path = tmp_path / "bad.toml"
+    path.write_text(f'inputs = "{INPUTS}"\nname = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\n'
+                    f"{line}\n")
+    with pytest.raises(sweep.CampaignError, match=re.escape(expected)):
+        sweep.load_campaign(path, results=tmp_path / "r")
+
+
+def _fake_run(p, mu, mu_err, nu, nu_err, **extra):
+    return {"sweep": p.sweep, "deck": p.deck, "key": p.key, "group": p.group,
+            "replica": p.replica, **{k: float(v) for k, v in p.variables.items()},
+            "seed": 2026 + 1000 * p.replica, "mu_star": mu, "mu_star_err": mu_err, "nu": nu,
+            "nu_err": nu_err, "strain": 10.0, "wall_production": 60.0, "stop_rule": "min_strain",
+            "run_dir": f"chained/shear/{p.key}", "predecessor": "", **extra}
+
+
+def test_replica_rows(tmp_path):
+    """A grid point's row from its replicas: the mean; the error the larger of
+    the runs' own errors combined, sqrt(sum err^2)/k, and the scatter,
+    std/sqrt(k); costs summed; localised if any replica is; a point whose
+    replicas are not all done stays out of the table (runs.csv has its runs)."""
+    import numpy as np
+    camp = sweep.load_campaign(_campaign(tmp_path, REPLICATED), results=tmp_path / "r")
+    group = [p for p in camp.points if p.group == "I0.2_eta0"]
+    mu = np.array([0.40, 0.41, 0.39, 0.42])          # scatter 0.0065 > own errors 0.001
+    nu = np.array([0.7800, 0.7801, 0.7799, 0.7800])  # scatter 0.00004 < own errors 0.0005
+    rows = [_fake_run(p, mu[p.replica], 0.002, nu[p.replica], 0.001, localised=p.replica == 2,
+                      time_to_steady=3.0 + p.replica) for p in group]
+    other = [p for p in camp.points if p.group == "I0.3_eta0"][:3]      # 3 of 4 replicas
+    rows += [_fake_run(p, 0.5, 0.01, 0.7, 0.001) for p in other]
+    table = sweep.write_table(camp, rows)
+    assert len(table) == 1
+    row = table[0]
+    assert row["key"] == "I0.2_eta0" and row["replicas"] == 4
+    assert row["seeds"] == "2026; 3026; 4026; 5026"
+    assert row["mu_star"] == pytest.approx(mu.mean())
+    assert row["mu_star_err_scatter"] == pytest.approx(mu.std(ddof=1) / 2)
+    assert row["mu_star_err_within"] == pytest.approx(0.001)
+    assert row["mu_star_err"] == pytest.approx(mu.std(ddof=1) / 2)
+    assert row["nu_err"] == pytest.approx(0.0005) and row["nu_err_within"] == pytest.approx(0.0005)
+    assert row["nu_err_scatter"] == pytest.approx(nu.std(ddof=1) / 2)
+    assert (row["strain"], row["wall_production"], row["time_to_steady"]) == (40.0, 240.0, 18.0)
+    assert row["I"] == 0.2 and row["stop_rule"] == "min_strain"
+    assert row["localised"] is True and row["localised_replicas"] == 1
+    assert row["run_dir"] == "chained/shear/I0.2_eta0"
+    saved = json.loads((camp.root / "table.json").read_text())
+    assert saved == json.loads(json.dumps(table))
+    with open(camp.root / "runs.csv", newline="") as fh:
+        assert len(list(csv.DictReader(fh))) == 7
+    # one replica: the run's own row
+    solo = sweep.load_campaign(_campaign(tmp_path, CHAINED), results=tmp_path / "s")
+    p = solo.points[0]
+    row = sweep.replica_row([_fake_run(p, 0.4, 0.002, 0.78, 0.001)])
+    assert row["mu_star_err"] == 0.002 and row["replicas"] == 1 and row["key"] == p.key
+
+
+def test_replicated_point_runs(tmp_path):
+    """End to end: one grid point of 4 replicas through the runner: 4 runs of
+    4 seeds (different results), one table row of their mean."""
+    text = TINY.replace("grid = {{ I = [0.2, 0.3], eta = [0, 10] }}",
+                        "grid = {{ I = [0.3], eta = [0] }}\nreplicas = 4")
+    camp = _campaign(tmp_path, text)
+    _cohesive("sweep", camp, "--results", tmp_path / "results", "--jobs", 2, "--quiet",
+              cwd=tmp_path)
+    root = tmp_path / "results" / "tiny"
+    table = json.loads((root / "table.json").read_text())
+    runs = json.loads((root / "runs.json").read_text())
+    assert len(table) == 1 and len(runs) == 4
+    assert sorted(r["seed"] for r in runs) == [2026, 3026, 4026, 5026]
+    mus = [r["mu_star"] for r in runs]
+    assert len(set(mus)) == 4                      # independent replicas
+    assert table[0]["mu_star"] == pytest.approx(sum(mus) / 4)
+    assert table[0]["mu_star_err"] >= table[0]["mu_star_err_within"] > 0
+    for r in runs:
+        summary = json.loads((tmp_path / "results" / r["run_dir"] / "summary.json").read_text())
+        assert summary["seed"] == r["seed"]

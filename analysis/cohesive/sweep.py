@@ -104,6 +104,12 @@ class Point:
     continuation: bool = False
     #: ident (sweep/key) of the planned predecessor, None: a chain's first point
     predecessor: str | None = None
+    #: the grid point's key, shared by its replicas (``key`` without ``_seedN``)
+    group: str = ""
+    #: which replica of the grid point (0: the deck's seed, the key alone)
+    replica: int = 0
+    #: how many replicas the grid point has (the sweep's ``replicas``)
+    replicas: int = 1
 
     @property
     def ident(self) -> str:
@@ -233,20 +239,57 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
         np_ = int(sw.get("np", 1))
         if np_ < 1:
             raise CampaignError(f"{where} ({sname}): np = {np_}: need at least 1 MPI rank")
+        replicas = sw.get("replicas", spec.get("replicas", 1))
+        if isinstance(replicas, bool) or not isinstance(replicas, int) or replicas < 1:
+            raise CampaignError(f"{where} ({sname}): replicas = {replicas!r}: must be a whole "
+                                "number >= 1 (independent seeds per grid point; 1: none)")
+        if replicas > 1 and "seed" in grid:
+            raise CampaignError(f"{where} ({sname}): replicas = {replicas} and grid.seed: the "
+                                "replicas set the seeds; give the first in vars.seed")
+        seed0 = int(fixed.get("seed", deck_seed(inputs))) if replicas > 1 else 0
         names = list(grid)
         points = []
         for values in itertools.product(*(grid[v] for v in names)):
             g = dict(zip(names, values))
             variables = {k: _number(v) for k, v in {**fixed, **g}.items()}
-            key = _key(g) if g else "point"
-            points.append(Point(sweep=sname, deck=deck, key=key, variables=variables,
-                                grid=g, run_dir=camp.root / sname / key,
-                                checkpoint=checkpoint, np=np_, continuation=continuation))
+            group = _key(g) if g else "point"
+            for r in range(replicas):
+                # replica 0 is the grid point itself (the deck's or vars' seed, no
+                # seed in its key): adding replicas to a campaign keeps its runs
+                key, rg, rv = group, g, variables
+                if r > 0:
+                    seed = replica_seed(seed0, r)
+                    key = f"{group}_seed{seed}" if g else f"seed{seed}"
+                    rg, rv = {**g, "seed": seed}, {**variables, "seed": str(seed)}
+                points.append(Point(sweep=sname, deck=deck, key=key, variables=rv, grid=rg,
+                                    run_dir=camp.root / sname / key, checkpoint=checkpoint,
+                                    np=np_, continuation=continuation, group=group,
+                                    replica=r, replicas=replicas))
         if continuation:
             for p, pred in zip(points, plan_chains(points)):
                 p.predecessor = pred
         camp.points += points
     return camp
+
+
+#: seed distance between replicas: the decks draw seed + k and seed + 100 + k
+#: for their insertion rounds k, so replicas 1000 apart never share a stream
+REPLICA_SEED_STEP = 1000
+
+
+def replica_seed(seed0: int, replica: int) -> int:
+    """The seed of replica ``replica`` of a grid point whose replica 0 has ``seed0``."""
+    return seed0 + REPLICA_SEED_STEP * replica
+
+
+def deck_seed(inputs: Path) -> int:
+    """The decks' default seed (``variable seed index N`` of lib/common.in)."""
+    text = (Path(inputs) / "lib" / "common.in").read_text(errors="replace")
+    m = re.search(r"^variable\s+seed\s+index\s+(\d+)", text, re.M)
+    if not m:
+        raise CampaignError(f"{inputs / 'lib' / 'common.in'}: no 'variable seed index N' line; "
+                            "give the first seed of the replicas in vars.seed")
+    return int(m.group(1))
 
 
 def deck_takes_from(inputs: Path, deck: str) -> bool:
@@ -574,13 +617,14 @@ def _error_tail(run_dir: Path) -> str:
 
 
 def table_row(point: Point) -> dict:
-    row: dict = {"sweep": point.sweep, "deck": point.deck, "key": point.key}
+    row: dict = {"sweep": point.sweep, "deck": point.deck, "key": point.key,
+                 "group": point.group or point.key, "replica": point.replica}
     row.update({k: _maybe_float(v) for k, v in point.variables.items()})
     summary = json.loads((point.run_dir / "summary.json").read_text())
     for k in SUMMARY_KEYS:
         if k in summary:
             row[k] = summary[k]
-    for k in ("eta", "I", "n", "h0", "mu", "theta", "Bog"):
+    for k in ("eta", "I", "n", "h0", "mu", "theta", "Bog", "seed"):
         if k in summary and k not in row:
             row[k] = summary[k]
     ana_path = point.run_dir / "analysis.json"
@@ -699,7 +743,7 @@ def run_local(camp: Campaign, jobs: int, launcher: str = "auto", lmp: str | None
     stop.set()
     if bar is not None:
         bar.close()
-    write_table(camp, rows)
+    rows = write_table(camp, rows)
     if failures:
         raise CampaignError(f"{len(failures)} point(s) failed:\n" + "\n".join(failures))
     return rows
@@ -763,23 +807,111 @@ def collect(camp: Campaign) -> list[dict]:
     if pending:
         print(f"cohesive sweep: {len(pending)} point(s) not done: " + ", ".join(pending[:10])
               + (" ..." if len(pending) > 10 else ""), file=sys.stderr)
-    write_table(camp, rows)
-    return rows
+    return write_table(camp, rows)
 
 
-def write_table(camp: Campaign, rows: list[dict]) -> Path:
-    camp.root.mkdir(parents=True, exist_ok=True)
-    order = {p.ident: k for k, p in enumerate(camp.points)}
-    rows = sorted(rows, key=lambda r: order.get(f"{r['sweep']}/{r['key']}", 1 << 30))
-    write_json(camp.root / "table.json", rows)
+#: table keys that are a cost: a replicated grid point's is the sum over its
+#: replicas (production and transient strain, steps, wall seconds)
+COST_KEYS = ("strain", "time_to_steady", "steps", "production_steps", "wall_transient",
+             "wall_production", "lmp_seconds")
+
+
+def replica_row(runs: list[dict]) -> dict:
+    """One table row for the replicas of a grid point (their run rows).
+
+    Every quantity X that has an error X_err in some run becomes the mean
+    over the replicas, with
+
+        X_err = max( sqrt(sum_i err_i^2) / k ,  s / sqrt(k) )
+
+    (X_err_within, X_err_scatter): the runs' own errors combined, unless the
+    replicas scatter more than these say, s their standard deviation.  This
+    is the Particle Data Group's scale factor S = max(1, sqrt(chi^2/(k-1)))
+    for equal errors: the runs' errors where they are honest (mu*), the
+    scatter where a mode slower than one production leaves them too small
+    (nu at eta >= 30; docs/reproduction.md, where it is checked on groups of
+    replicas).  The costs (COST_KEYS) are summed; other numbers averaged;
+    ``localised`` is true if any replica localised (``localised_replicas``
+    counts them); texts that differ are joined with "; "."""
+    if len(runs) == 1:
+        return {**runs[0], "replicas": 1}
+    from .stats import mean_error
+    runs = sorted(runs, key=lambda r: r.get("replica", 0))
+    k = len(runs)
+    out: dict = {}
+    keys: list[str] = []
+    for r in runs:
+        keys += [c for c in r if c not in keys]
+    with_err = {c[:-4] for c in keys if c.endswith("_err") and c[:-4] in keys}
+    for c in keys:
+        values = [r.get(c) for r in runs]
+        nums = [_num(v) for v in values]
+        if c in ("key", "replica", "run_dir", "seed"):
+            continue
+        if c in with_err:
+            x = [v for v in nums if v is not None]
+            out[c] = sum(x) / len(x) if x else None
+            errs = [_num(r.get(c + "_err")) for r in runs]
+            within = (math.sqrt(sum(e * e for e in errs)) / k
+                      if all(e is not None for e in errs) else None)
+            scatter = _num(mean_error(x)) if len(x) == k else None
+            known = [e for e in (within, scatter) if e is not None]
+            out[c + "_err"] = max(known) if known else None
+            out[c + "_err_within"] = within
+            out[c + "_err_scatter"] = scatter
+        elif c.endswith("_err") and c[:-4] in with_err:
+            continue
+        elif c == "localised":
+            flags = [str(v).lower() == "true" for v in values if v not in (None, "")]
+            out[c] = any(flags) if flags else None
+            out["localised_replicas"] = sum(flags)
+        elif c == "resumed":
+            out[c] = any(bool(v) for v in values)
+        elif all(isinstance(v, bool) for v in values):
+            out[c] = all(values)
+        elif all(v is not None for v in nums) and not any(isinstance(v, bool) for v in values):
+            out[c] = sum(nums) if c in COST_KEYS else sum(nums) / k
+        else:
+            texts = list(dict.fromkeys("" if v is None else str(v) for v in values))
+            out[c] = texts[0] if len(texts) == 1 else "; ".join(texts)
+    out["key"] = runs[0]["group"]
+    out["replicas"] = k
+    out["seeds"] = "; ".join(str(r.get("seed", "")) for r in runs)
+    out["run_dir"] = runs[0]["run_dir"]
+    out["run_dirs"] = "; ".join(r["run_dir"] for r in runs)
+    return out
+
+
+def _write_rows(stem: Path, rows: list[dict]) -> None:
+    write_json(stem.with_suffix(".json"), rows)
     columns: list[str] = []
     for r in rows:
         columns += [c for c in r if c not in columns]
-    with open(camp.root / "table.csv", "w", newline="") as fh:
+    with open(stem.with_suffix(".csv"), "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=columns)
         w.writeheader()
         w.writerows(rows)
-    return camp.root / "table.csv"
+
+
+def write_table(camp: Campaign, rows: list[dict]) -> list[dict]:
+    """Write the runs' rows (runs.csv / runs.json, one per run) and the
+    campaign's table (table.csv / table.json, one per grid point whose
+    replicas are all done: :func:`replica_row`); returns the table's rows."""
+    camp.root.mkdir(parents=True, exist_ok=True)
+    order = {p.ident: k for k, p in enumerate(camp.points)}
+    rows = sorted(rows, key=lambda r: order.get(f"{r['sweep']}/{r['key']}", 1 << 30))
+    _write_rows(camp.root / "runs", rows)
+    by_ident = {f"{r['sweep']}/{r['key']}": r for r in rows}
+    groups: dict[tuple, list[Point]] = {}
+    for p in camp.points:
+        groups.setdefault((p.sweep, p.group or p.key), []).append(p)
+    table = []
+    for members in groups.values():
+        runs = [by_ident.get(p.ident) for p in members]
+        if all(r is not None for r in runs):
+            table.append(replica_row(runs))
+    _write_rows(camp.root / "table", table)
+    return table
 
 
 SBATCH = """#!/bin/bash
