@@ -2,7 +2,7 @@
 #   make run    build + install into .venv, run the default shear deck, print its summary
 #   make test   build + install into .venv, run the whole test suite
 #   make campaign   the reduced campaign of inputs/campaigns/reduced.toml
-#               (about an hour on 2 cores), its table and figures in results/
+#               (about 4 hours on 2 cores: 4 replicas per shear point), its table and figures in results/
 #   make test-compiled-in   the physics and MPI tests against LAMMPS built
 #               from source with Open MPI and the styles compiled in, and the
 #               physics tests against a serial build of it (-DBUILD_MPI=off)
