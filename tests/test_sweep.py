@@ -9,6 +9,9 @@
   files, byte for byte, as the same point run without interruption;
 - the Slurm job array: ``bash -n``, its #SBATCH lines, and task 1 run with a
   stand-in ``srun`` that records its arguments and runs them;
+- replicas (``replicas = k``): the seeds, keys and chains of the replicas, a
+  grid point's row from its replicas (mean; the larger of their own errors
+  combined and their scatter), one replicated point run end to end;
 - campaign files and run folders the runner must refuse, and the deck's own
   refusals of resume without a checkpoint and checkpoints on route lammps;
 - continuation (``continuation = true``): the chains of neighbours (for each
@@ -257,6 +260,14 @@ BAD_CAMPAIGNS = [
     ('name = "x y"\n[[sweep]]\nname = "a"\ndeck = "shear"\n', "'name' must be a word"),
     ('name = "x"\n', "no [[sweep]] tables"),
     ('name = "x"\n[[sweep]\n', "not valid TOML"),
+    ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\nreplicas = 0\n',
+     "replicas = 0: must be a whole number >= 1"),
+    ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\nreplicas = 2.5\n',
+     "replicas = 2.5: must be a whole number >= 1"),
+    ('name = "x"\nreplicas = true\n[[sweep]]\nname = "a"\ndeck = "shear"\n',
+     "replicas = True: must be a whole number >= 1"),
+    ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\nreplicas = 4\n'
+     'grid = { seed = [1, 2] }\n', "the replicas set the seeds; give the first in vars.seed"),
 ]
 
 
@@ -727,23 +738,6 @@ def test_replicas_plan(tmp_path):
     pts = _points(REPLICATED.replace("frames = 10", "frames = 10, seed = 7"), tmp_path)
     assert {p.variables["seed"] for p in pts.values() if p.group == "I0.2_eta0"} == \
         {"7", "1007", "2007", "3007"}
-
-
-BAD_REPLICAS = [
-    ("replicas = 0", "replicas = 0: must be a whole number >= 1"),
-    ("replicas = 2.5", "replicas = 2.5: must be a whole number >= 1"),
-    ("replicas = true", "replicas = True: must be a whole number >= 1"),
-    ('replicas = 4\ngrid = { seed = [1, 2] }', "the replicas set the seeds; give the first in vars.seed"),
-]
-
-
-@pytest.mark.parametrize("line, expected", BAD_REPLICAS, ids=[e for _, e in BAD_REPLICAS])
-def test_bad_replicas(tmp_path, line, expected):
-    path = tmp_path / "bad.toml"
-    path.write_text(f'inputs = "{INPUTS}"\nname = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\n'
-                    f"{line}\n")
-    with pytest.raises(sweep.CampaignError, match=re.escape(expected)):
-        sweep.load_campaign(path, results=tmp_path / "r")
 
 
 def _fake_run(p, mu, mu_err, nu, nu_err, **extra):
