@@ -323,12 +323,25 @@ def _summaries(folders: list[Path], eta: float) -> list[dict]:
     for folder in folders:
         for path in sorted((folder / f"eta{eta:g}").glob("seed*/summary.json")):
             s = json.loads(path.read_text())
-            seen.setdefault(s["seed"], s)
+            seen.setdefault(s["seed"], {**s, "_dir": path.parent})
     return [seen[k] for k in sorted(seen)]
 
 
+def _truncated(summary: dict, rdir: Path, strain: float) -> dict:
+    """A replica's mu*, nu and their default errors from the first ``strain``
+    of its production (its series.txt, the Python port of the default)."""
+    col = _columns(rdir)
+    keep = int(round(len(next(iter(col.values()))) * strain / summary["strain"]))
+    col = {k: v[:keep] for k, v in col.items()}
+    out = dict(summary)
+    for q in QUANTITIES:
+        x, u = value_and_series(col, q)
+        out[q], out[q + "_err"] = x, default_error(u)
+    return out
+
+
 def grouped(folders: list[Path], etas: list[float], k: int = 4, partitions: int = 2000,
-            seed: int = 0) -> list[dict]:
+            seed: int = 0, truncate: float | None = None) -> list[dict]:
     """r of replicated points: the replicas of a state cut into disjoint
     groups of k (a grid point of ``replicas = k`` each), each group's mean and
     error by :func:`cohesive.sweep.replica_row`, r over the groups as in
@@ -338,13 +351,18 @@ def grouped(folders: list[Path], etas: list[float], k: int = 4, partitions: int 
     over ``partitions`` random partitions (seeded: reproducible), which
     keeps all the information of the N replicas, with the r of the
     partition in seed order beside it.  The same for the runs' own errors
-    combined alone (``within``) and the scatter alone (``scatter``)."""
+    combined alone (``within``) and the scatter alone (``scatter``).  With
+    ``truncate``, from the first ``truncate`` strain of each production (the
+    replicas that kept their series.txt)."""
     sys.path.insert(0, str(ROOT / "analysis"))
     from cohesive.sweep import replica_row
     rng = np.random.default_rng(seed)
     rows = []
     for eta in etas:
         runs = _summaries(folders, eta)
+        if truncate is not None:
+            runs = [_truncated(s, s["_dir"], truncate) for s in runs
+                    if (s["_dir"] / "series.txt").is_file()]
         n = len(runs)
         g = n // k
         if g < 3:
@@ -409,7 +427,8 @@ def main(argv=None) -> int:
     ap.add_argument("--offline", action="store_true",
                     help="no runs: the rms of other estimators on the replicas' series.txt")
     ap.add_argument("--truncate", type=float, default=None,
-                    help="with --offline: only the first TRUNCATE strain of each production")
+                    help="with --offline or --groups: only the first TRUNCATE strain of each "
+                    "production")
     ap.add_argument("--seed-range", default=None, metavar="FIRST:LAST",
                     help="with --offline: only the replicas of these seeds")
     ap.add_argument("--pooled", action="store_true",
@@ -428,9 +447,10 @@ def main(argv=None) -> int:
     etas = [float(x) for x in args.etas.split(",")]
     if args.groups:
         folders = [Path(f) for f in (args.folders.split(",") if args.folders else [args.out])]
-        rows = grouped(folders, etas, args.groups)
+        rows = grouped(folders, etas, args.groups, truncate=args.truncate)
+        part = f", the first {args.truncate:g} strain of each production" if args.truncate else ""
         lines = [f"replicated points of k = {args.groups} replicas (cohesive sweep), "
-                 f"from {', '.join(str(f) for f in folders)}: r over disjoint groups, "
+                 f"from {', '.join(str(f) for f in folders)}{part}: r over disjoint groups, "
                  f"sqrt(mean r^2) over {rows[0]['partitions'] if rows else 0} random "
                  "partitions (in brackets: the partition in seed order)", "",
                  "| η | quantity | replicas | groups | r default | r own errors combined | "
@@ -444,8 +464,9 @@ def main(argv=None) -> int:
         if args.groups_out:
             dest = Path(args.groups_out)
             dest.mkdir(parents=True, exist_ok=True)
-            (dest / f"groups{args.groups}.json").write_text(json.dumps(rows, indent=1) + "\n")
-            (dest / f"groups{args.groups}.md").write_text(text)
+            stem = f"groups{args.groups}" + (f"_T{args.truncate:g}" if args.truncate else "")
+            (dest / f"{stem}.json").write_text(json.dumps(rows, indent=1) + "\n")
+            (dest / f"{stem}.md").write_text(text)
         print(text)
         return 0 if rows and all(r["pass"] for r in rows) else 1
     if args.pooled:
