@@ -808,3 +808,23 @@ def test_replicated_point_runs(tmp_path):
     for r in runs:
         summary = json.loads((tmp_path / "results" / r["run_dir"] / "summary.json").read_text())
         assert summary["seed"] == r["seed"]
+
+
+def test_compare_one_replica(tmp_path):
+    """sweep-compare --replica 0: runs.json rows, the first replica of each
+    grid point against a campaign of single runs (its own key is the grid
+    point's); the other replicas are left out, not listed as missing."""
+    b_runs = [{**r, "group": r["key"], "replica": 0} for r in FAKE_B]
+    b_runs += [{**r, "key": r["key"] + "_seed3026", "group": r["key"], "replica": 1,
+                "mu_star": 9.0} for r in FAKE_B]
+    (tmp_path / "b.json").write_text(json.dumps(b_runs))
+    (tmp_path / "a.json").write_text(json.dumps(FAKE_A))
+    proc = _cohesive("sweep-compare", tmp_path / "a.json", tmp_path / "b.json", "--replica", 0,
+                     "--json", tmp_path / "c.json", cwd=tmp_path)
+    got = json.loads((tmp_path / "c.json").read_text())
+    assert got["verdicts"] == sweep.compare_campaigns(FAKE_A, FAKE_B)["verdicts"]
+    assert got["only_B"] == [] and "2 agree, 1 differ, 1 n/a" in proc.stdout
+    proc = _cohesive("sweep-compare", tmp_path / "a.json", tmp_path / "b.json", "--replica", 1,
+                     "--json", tmp_path / "d.json", cwd=tmp_path)
+    got = json.loads((tmp_path / "d.json").read_text())
+    assert all(p["mu_star"]["B"] == 9.0 for p in got["points"])

@@ -1176,6 +1176,10 @@ def _cmd_compare(args) -> int:
     except CampaignError as err:
         print(f"cohesive sweep-compare: error: {err}", file=sys.stderr)
         return 2
+    if args.replica is not None:
+        # runs.json rows: one replica of each grid point, keyed by the grid point
+        a, b = ([{**r, "key": r.get("group", r["key"])} for r in rows
+                 if r.get("replica", 0) == args.replica] for rows in (a, b))
     res = compare_campaigns(a, b, args.sigmas)
     if args.json:
         write_json(args.json, res)
@@ -1221,6 +1225,9 @@ def register_cli(subparsers) -> None:
     p.add_argument("--sigmas", type=float, default=2.0,
                    help="agreement: |B - A| <= SIGMAS * combined error (default 2)")
     p.add_argument("--json", default=None, metavar="FILE", help="also write the comparison as JSON")
+    p.add_argument("--replica", type=int, default=None, metavar="R",
+                   help="compare replica R of each grid point (give runs.json files: one row "
+                   "per run) instead of the grid points' rows")
     p.set_defaults(func=_cmd_compare)
 
 
