@@ -23,6 +23,16 @@ from .sweep import CampaignError, load_campaign
 MU_DEFAULT = 0.4
 
 
+
+def _localised_text(row: dict) -> str:
+    """How a localised point localised: its excess D; for a grid point of
+    replicas, how many of them localised and their mean excess D."""
+    d = f"excess D {_f(row, 'localisation_D_excess'):.3f}"
+    k = int(row.get("replicas") or 1)
+    if k > 1:
+        return f"{int(_f(row, 'localised_replicas'))} of {k} replicas, mean {d}"
+    return d
+
 def _f(row: dict, key: str) -> float:
     v = row.get(key)
     return float(v) if v is not None and v != "" else float("nan")
@@ -242,9 +252,9 @@ def comparisons(groups: dict[str, list[dict]], fits: dict, chute_cmp: dict | Non
         loc = [r for r in measured if str(r["localised"]).lower() == "true"]
         out.append(_check(
             "homogeneous shear in the range explored", "homogeneous up to eta = 85",
-            (f"{len(loc)} of {len(measured)} runs localised: " + ", ".join(
-                f"{r['key']} (excess D {_f(r, 'localisation_D_excess'):.3f})" for r in loc))
-            if loc else f"none of {len(measured)} runs localised (largest excess D "
+            (f"{len(loc)} of {len(measured)} points localised: " + ", ".join(
+                f"{r['key']} ({_localised_text(r)})" for r in loc))
+            if loc else f"none of {len(measured)} points localised (largest excess D "
                         f"{max(_f(r, 'localisation_D_excess') for r in measured):.3f})",
             not loc, "excess D <= 0.1 in every run", ""))
     # --- chute (Figs. 8-10)
