@@ -22,6 +22,15 @@ by about 1/sqrt(2(N-1)): 0.24 for 10, 0.13 for 30); the issue's acceptance is
 
     .venv/bin/python -m bench.replicas [--seeds 10] [--jobs 2] [--out results/replicas]
 
+``--groups K`` judges the error of grid points run as K replicas (``cohesive
+sweep``, ``replicas = K``: the larger of the runs' own errors combined and
+their scatter) on disjoint groups of K of these replicas; with ``--folders``
+on replicas already run, else after the runs on ``--out``.  From nothing, in
+one command (about 4 h on the 2 cores)::
+
+    .venv/bin/python -m bench.replicas --seeds 50 --first-seed 11 --strain 20 \
+        --out results/replicas_50 --groups 4 --groups-out results/replicas_50
+
 Resumable: a replica whose summary.json exists is not run again.  Only the
 small outputs (summary.json, the last lines of the screen) are kept: the
 folders are meant to be committed.
@@ -412,6 +421,33 @@ def markdown(res: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def groups_report(args, etas: list[float]) -> int:
+    """--groups: the replicated points' r, printed and (--groups-out) written."""
+    folders = [Path(f) for f in (args.folders.split(",") if args.folders else [args.out])]
+    rows = grouped(folders, etas, args.groups, truncate=args.truncate)
+    part = f", the first {args.truncate:g} strain of each production" if args.truncate else ""
+    lines = [f"replicated points of k = {args.groups} replicas (cohesive sweep), "
+             f"from {', '.join(str(f) for f in folders)}{part}: r over disjoint groups, "
+             f"sqrt(mean r^2) over {rows[0]['partitions'] if rows else 0} random "
+             "partitions (in brackets: the partition in seed order)", "",
+             "| η | quantity | replicas | groups | r default | r own errors combined | "
+             "r scatter alone | 0.8 ≤ r ≤ 1.25 |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        cell = lambda n: f"{r['r_' + n]:.2f} ({r['r_' + n + '_seed_order']:.2f})"
+        lines.append(f"| {r['eta']:g} | {r['quantity']} | {r['replicas']} | {r['groups']} | "
+                     f"{cell('default')} | {cell('within')} | {cell('scatter')} | "
+                     f"{'yes' if r['pass'] else 'NO'} |")
+    text = "\n".join(lines) + "\n"
+    if args.groups_out:
+        dest = Path(args.groups_out)
+        dest.mkdir(parents=True, exist_ok=True)
+        stem = f"groups{args.groups}" + (f"_T{args.truncate:g}" if args.truncate else "")
+        (dest / f"{stem}.json").write_text(json.dumps(rows, indent=1) + "\n")
+        (dest / f"{stem}.md").write_text(text)
+    print(text)
+    return 0 if rows and all(r["pass"] for r in rows) else 1
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -434,8 +470,9 @@ def main(argv=None) -> int:
     ap.add_argument("--pooled", action="store_true",
                     help="no runs: the autocorrelation of nu pooled over the replicas' series.txt")
     ap.add_argument("--groups", type=int, default=0, metavar="K",
-                    help="no runs: the error of grid points of K replicas (cohesive sweep "
-                    "replicas = K) judged on disjoint groups of the replicas")
+                    help="the error of grid points of K replicas (cohesive sweep replicas = K) "
+                    "judged on disjoint groups of the replicas: with --folders of those "
+                    "folders' replicas, running nothing; else after the runs, on --out")
     ap.add_argument("--folders", default=None, metavar="DIR,DIR",
                     help="with --groups: the replicas' folders (default --out)")
     ap.add_argument("--groups-out", default=None, metavar="DIR",
@@ -445,30 +482,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     out = Path(args.out)
     etas = [float(x) for x in args.etas.split(",")]
-    if args.groups:
-        folders = [Path(f) for f in (args.folders.split(",") if args.folders else [args.out])]
-        rows = grouped(folders, etas, args.groups, truncate=args.truncate)
-        part = f", the first {args.truncate:g} strain of each production" if args.truncate else ""
-        lines = [f"replicated points of k = {args.groups} replicas (cohesive sweep), "
-                 f"from {', '.join(str(f) for f in folders)}{part}: r over disjoint groups, "
-                 f"sqrt(mean r^2) over {rows[0]['partitions'] if rows else 0} random "
-                 "partitions (in brackets: the partition in seed order)", "",
-                 "| η | quantity | replicas | groups | r default | r own errors combined | "
-                 "r scatter alone | 0.8 ≤ r ≤ 1.25 |", "|---|---|---|---|---|---|---|---|"]
-        for r in rows:
-            cell = lambda n: f"{r['r_' + n]:.2f} ({r['r_' + n + '_seed_order']:.2f})"
-            lines.append(f"| {r['eta']:g} | {r['quantity']} | {r['replicas']} | {r['groups']} | "
-                         f"{cell('default')} | {cell('within')} | {cell('scatter')} | "
-                         f"{'yes' if r['pass'] else 'NO'} |")
-        text = "\n".join(lines) + "\n"
-        if args.groups_out:
-            dest = Path(args.groups_out)
-            dest.mkdir(parents=True, exist_ok=True)
-            stem = f"groups{args.groups}" + (f"_T{args.truncate:g}" if args.truncate else "")
-            (dest / f"{stem}.json").write_text(json.dumps(rows, indent=1) + "\n")
-            (dest / f"{stem}.md").write_text(text)
-        print(text)
-        return 0 if rows and all(r["pass"] for r in rows) else 1
+    if args.groups and args.folders:          # no runs: the replicas of those folders
+        return groups_report(args, etas)
     if args.pooled:
         for r in pooled(out, etas):
             print(f"eta {r['eta']:g}: {r['replicas']} replicas, replica std {r['replica_std']:.5f}, "
@@ -527,6 +542,8 @@ def main(argv=None) -> int:
         print("FAILED:", f, file=sys.stderr)
     print(f"replicas: {'all states pass' if res['all_pass'] else 'NOT all states pass'} "
           f"(0.8 <= rms <= 1.25 for the default error of mu* and nu); {out / 'replicas.json'}")
+    if args.groups:                           # then the replicated points of these replicas
+        return groups_report(args, etas) or (1 if failed else 0)
     return 0 if res["all_pass"] and not failed else 1
 
 
