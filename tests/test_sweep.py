@@ -828,3 +828,33 @@ def test_compare_one_replica(tmp_path):
                      "--json", tmp_path / "d.json", cwd=tmp_path)
     got = json.loads((tmp_path / "d.json").read_text())
     assert all(p["mu_star"]["B"] == 9.0 for p in got["points"])
+
+
+def test_replicated_error_on_synthetic_replicas(tmp_path):
+    """bench.replicas --groups on Gaussian replicas of known spread: with
+    honest own errors the replicated points' r is near 1 (0.93 in theory for
+    k = 4: the scatter floor errs on the safe side); with own errors too small
+    by 2, r of the own errors combined is 2 and the scatter floor brings the
+    default down to 1.31 in theory (simulated, 200 000 groups)."""
+    import numpy as np
+    sys.path.insert(0, str(REPO))
+    from bench.replicas import grouped
+    rng = np.random.default_rng(7)
+    for name, bias in (("honest", 1.0), ("small", 2.0)):
+        for seed in range(400):
+            d = tmp_path / name / "eta0" / f"seed{seed}"
+            d.mkdir(parents=True)
+            # own errors with 60 degrees of freedom, as a production's estimate
+            err = 0.01 / bias * math.sqrt(rng.chisquare(60) / 60)
+            d.joinpath("summary.json").write_text(json.dumps(
+                {"seed": seed, "strain": 20, "mu_star": 0.4 + 0.01 * rng.normal(), "mu_star_err": err,
+                 "nu": 0.78 + 0.01 * rng.normal(), "nu_err": err}))
+    honest = {r["quantity"]: r for r in grouped([tmp_path / "honest"], [0.0], 4, partitions=50)}
+    small = {r["quantity"]: r for r in grouped([tmp_path / "small"], [0.0], 4, partitions=50)}
+    for q in ("mu_star", "nu"):
+        assert honest[q]["groups"] == 100
+        assert 0.85 < honest[q]["r_default"] < 1.02 and 0.9 < honest[q]["r_within"] < 1.1
+        assert 1.8 < small[q]["r_within"] < 2.2
+        assert 1.18 < small[q]["r_default"] < 1.45
+        # the scatter alone: s/sqrt(k) of 3 degrees of freedom, r ~ sqrt(3) in theory
+        assert small[q]["r_scatter"] > 1.4
