@@ -26,7 +26,7 @@ by about 1/sqrt(2(N-1)): 0.24 for 10, 0.13 for 30); the issue's acceptance is
 sweep``, ``replicas = K``: the larger of the runs' own errors combined and
 their scatter) on disjoint groups of K of these replicas; with ``--folders``
 on replicas already run, else after the runs on ``--out``.  From nothing, in
-one command (about 4 h on the 2 cores)::
+one command (about 3.5 h on the 2 cores)::
 
     .venv/bin/python -m bench.replicas --seeds 50 --first-seed 11 --strain 20 \
         --out results/replicas_50 --groups 4 --groups-out results/replicas_50
