@@ -268,6 +268,8 @@ BAD_CAMPAIGNS = [
      "replicas = True: must be a whole number >= 1"),
     ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\nreplicas = 4\n'
      'grid = { seed = [1, 2] }\n', "the replicas set the seeds; give the first in vars.seed"),
+    ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\nreplicas = 4\n'
+     'vars = { seed = "abc" }\n', "vars.seed = 'abc': the first seed of the replicas must be"),
 ]
 
 

@@ -246,7 +246,12 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
         if replicas > 1 and "seed" in grid:
             raise CampaignError(f"{where} ({sname}): replicas = {replicas} and grid.seed: the "
                                 "replicas set the seeds; give the first in vars.seed")
-        seed0 = int(fixed.get("seed", deck_seed(inputs))) if replicas > 1 else 0
+        seed0 = 0
+        if replicas > 1:
+            seed0 = fixed.get("seed", deck_seed(inputs))
+            if isinstance(seed0, bool) or not isinstance(seed0, int) or seed0 < 1:
+                raise CampaignError(f"{where} ({sname}): vars.seed = {seed0!r}: the first seed "
+                                    "of the replicas must be a whole number >= 1")
         names = list(grid)
         points = []
         for values in itertools.product(*(grid[v] for v in names)):
