@@ -229,16 +229,20 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
             if var in runner_vars:
                 raise CampaignError(f"{where} ({sname}): {var} is set by the runner"
                                     + (" (continuation = true)" if var == "from" else ""))
-        checkpoint = float(sw.get("checkpoint", 2.0 if deck in CHECKPOINTING else 0.0))
+        checkpoint = sw.get("checkpoint", 2.0 if deck in CHECKPOINTING else 0.0)
+        if isinstance(checkpoint, bool) or not isinstance(checkpoint, (int, float)):
+            raise CampaignError(f"{where} ({sname}): checkpoint = {checkpoint!r}: the strain "
+                                "between checkpoints must be a number >= 0 (0: none)")
+        checkpoint = float(checkpoint)
         if checkpoint < 0:
             raise CampaignError(f"{where} ({sname}): checkpoint = {checkpoint}: the strain "
                                 "between checkpoints must be >= 0 (0: none)")
         if checkpoint > 0 and deck not in CHECKPOINTING:
             raise CampaignError(f"{where} ({sname}): checkpoint = {checkpoint}: the {deck} "
                                 "deck does not checkpoint; set checkpoint = 0")
-        np_ = int(sw.get("np", 1))
-        if np_ < 1:
-            raise CampaignError(f"{where} ({sname}): np = {np_}: need at least 1 MPI rank")
+        np_ = sw.get("np", 1)
+        if isinstance(np_, bool) or not isinstance(np_, int) or np_ < 1:
+            raise CampaignError(f"{where} ({sname}): np = {np_!r}: MPI ranks per point, a whole number >= 1")
         replicas = sw.get("replicas", spec.get("replicas", 1))
         if isinstance(replicas, bool) or not isinstance(replicas, int) or replicas < 1:
             raise CampaignError(f"{where} ({sname}): replicas = {replicas!r}: must be a whole "
