@@ -157,6 +157,12 @@ def _columns(rdir: Path) -> dict[str, np.ndarray]:
     return {n: data[:, k] for k, n in enumerate(names)}
 
 
+def _first_strain(col: dict[str, np.ndarray], summary: dict, strain: float) -> dict:
+    """The bins of the first ``strain`` of a production (of ``summary["strain"]``)."""
+    keep = int(round(len(next(iter(col.values()))) * strain / summary["strain"]))
+    return {k: v[:keep] for k, v in col.items()}
+
+
 def value_and_series(col: dict[str, np.ndarray], quantity: str) -> tuple[float, np.ndarray]:
     """The production estimate of mu* = <S>/<P> (less its regression on the
     control variate P0/P when the series has it, as the decks do) or of nu
@@ -273,8 +279,7 @@ def offline(out: Path, etas: list[float], strain: float | None = None,
                 summary = json.loads((path.parent / "summary.json").read_text())
                 col = _columns(path.parent)
                 if strain is not None:
-                    keep = int(round(len(next(iter(col.values()))) * strain / summary["strain"]))
-                    col = {k: v[:keep] for k, v in col.items()}
+                    col = _first_strain(col, summary, strain)
                 else:   # the port against the fix's own numbers
                     x, u = value_and_series(col, q)
                     check.append(abs(default_error(u) / summary[f"{q}_err"] - 1))
@@ -339,9 +344,7 @@ def _summaries(folders: list[Path], eta: float) -> list[dict]:
 def _truncated(summary: dict, rdir: Path, strain: float) -> dict:
     """A replica's mu*, nu and their default errors from the first ``strain``
     of its production (its series.txt, the Python port of the default)."""
-    col = _columns(rdir)
-    keep = int(round(len(next(iter(col.values()))) * strain / summary["strain"]))
-    col = {k: v[:keep] for k, v in col.items()}
+    col = _first_strain(_columns(rdir), summary, strain)
     out = dict(summary)
     for q in QUANTITIES:
         x, u = value_and_series(col, q)
