@@ -46,9 +46,10 @@ def compare(gas: dict, cont: dict, source: dict) -> dict:
     for q in ("mu_star", "nu", "Z"):
         a, b = gas[q], cont[q]
         ea, eb = gas.get(q + "_err"), cont.get(q + "_err")
-        comb = math.hypot(ea, eb) if ea is not None and eb is not None else float("nan")
+        comb = math.hypot(ea, eb) if ea is not None and eb is not None else 0.0
+        # null, not NaN, where a run has no error: the JSON stays valid
         row[q] = {"gas": a, "gas_err": ea, "continued": b, "continued_err": eb,
-                  "diff_over_err": (b - a) / comb if comb > 0 else float("nan")}
+                  "diff_over_err": (b - a) / comb if comb > 0 else None}
     for key in ("time_to_steady", "wall_total", "wall_transient", "wall_production"):
         row[key] = {"gas": gas.get(key), "continued": cont.get(key)}
     row["transient_strain_saved"] = gas["time_to_steady"] - cont["time_to_steady"]
@@ -58,7 +59,7 @@ def compare(gas: dict, cont: dict, source: dict) -> dict:
     row["steps"] = {"gas": gas["steps"], "continued": cont["steps"] - source["steps"],
                     "gas_closing": gas["steps"] - (gas["time_to_steady"] + gas["strain"]) * per_strain}
     row["steps_saved_fraction"] = 1.0 - row["steps"]["continued"] / row["steps"]["gas"]
-    decided = [q for q in ("mu_star", "nu") if math.isfinite(row[q]["diff_over_err"])]
+    decided = [q for q in ("mu_star", "nu") if row[q]["diff_over_err"] is not None]
     row["undecided"] = [q for q in ("mu_star", "nu") if q not in decided]
     row["agree"] = all(abs(row[q]["diff_over_err"]) <= 2 for q in decided)
     return row
@@ -71,10 +72,11 @@ def markdown(res: dict) -> str:
     for key, r in res["points"].items():
         m, n = r["mu_star"], r["nu"]
         f = lambda x, e, p=4: f"{x:.{p}f} ± " + (f"{e:.{p}f}" if e is not None else "n/a")
+        z = lambda d: f"{d:+.2f}" if d is not None else "n/a"
         lines.append(
             f"| {key} | {r['from']} | {f(m['gas'], m['gas_err'])} | {f(m['continued'], m['continued_err'])} | "
-            f"{m['diff_over_err']:+.2f} | {f(n['gas'], n['gas_err'])} | {f(n['continued'], n['continued_err'])} | "
-            f"{n['diff_over_err']:+.2f} | {r['time_to_steady']['gas']:.1f} → {r['time_to_steady']['continued']:.1f} | "
+            f"{z(m['diff_over_err'])} | {f(n['gas'], n['gas_err'])} | {f(n['continued'], n['continued_err'])} | "
+            f"{z(n['diff_over_err'])} | {r['time_to_steady']['gas']:.1f} → {r['time_to_steady']['continued']:.1f} | "
             f"{r['steps']['gas'] / 1e6:.2f}M → {r['steps']['continued'] / 1e6:.2f}M "
             f"({100 * r['steps_saved_fraction']:+.0f} %) | "
             f"{r['wall_total']['gas']:.0f} → {r['wall_total']['continued']:.0f} |")
@@ -117,7 +119,7 @@ def main(argv=None) -> int:
             r["from"] = POINTS[key][1]
             res["points"][key] = r
     res["all_agree"] = all(r["agree"] for r in res["points"].values())
-    (out / "continuation.json").write_text(json.dumps(res, indent=1) + "\n")
+    (out / "continuation.json").write_text(json.dumps(res, indent=1, allow_nan=False) + "\n")
     (out / "continuation.md").write_text(markdown(res))
     print(markdown(res))
     und = {k: r["undecided"] for k, r in res["points"].items() if r["undecided"]}
