@@ -285,7 +285,7 @@ def velocity_profiles(run_dir, gdot: float) -> dict:
     for f in frames:
         box = f["box"]
         nb0 = nb0 or max(4, int(round(box["ly"])))
-        d, r, prof, _ = homogeneity_frame(f["y"], f["vx"], box["ylo"], box["ly"], gdot, nb0)
+        d, r, prof, _, _ = homogeneity_frame(f["y"], f["vx"], box["ylo"], box["ly"], gdot, nb0)
         D.append(d)
         rate_max.append(r)
         profiles.append(prof)

@@ -291,3 +291,46 @@ def test_contact_dump_stress_equals_the_virial_of_a_stiff_sheared_cell(tmp_path)
     assert np.median(np.abs(diff)) < 0.002
     assert np.mean(np.abs(diff) < 0.005) >= 0.9
     assert np.max(np.abs(diff)) < 0.1
+
+
+def _frames(profile, ly=20.0, gdot=0.1, n=400, frames=20, void=None, seed=3):
+    """Synthetic bi-periodic frames: n grains uniform in y (none inside the
+    ``void`` interval), v_x = profile(y) plus thermal noise of 0.05 gdot ly."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(frames):
+        y = rng.uniform(0.0, ly, 4 * n)
+        if void is not None:
+            y = y[(y < void[0]) | (y > void[1])]
+        y = y[:n]
+        out.append((y, profile(y) + rng.normal(0.0, 0.05 * gdot * ly, y.size)))
+    return out
+
+
+def _localisation_of(frames, ly=20.0, gdot=0.1):
+    acc = ([], [], [], [])
+    for y, vx in frames:
+        d, r, _, dn, sf = rheology.homogeneity_frame(y, vx, 0.0, ly, gdot, 20)
+        for a, v in zip(acc, (d, r, dn, sf)):
+            a.append(v)
+    return rheology.finish_localisation(*acc, 20)
+
+
+def test_localisation_sees_homogeneous_band_and_fractured_slab():
+    """Homogeneous shear: excess D ~ 0, shear fraction 1, not localised.  A
+    band inside the cell (v_x a step at mid-height): excess D well above
+    0.1.  A slab that fractured and slides on its image across a void layer
+    (v_x the same everywhere): D ~ 0, which alone would call it homogeneous,
+    but a shear fraction ~ 0 -> localised (the state of 3 of 4 random-gas
+    starts at I = 0.3, eta = 30; docs/reproduction.md)."""
+    ly, gdot = 20.0, 0.1
+    homo = _localisation_of(_frames(lambda y: gdot * (y - ly / 2)))
+    assert homo["localised"] is False
+    assert homo["localisation_D_excess"] < 0.03
+    assert abs(homo["localisation_shear_fraction"] - 1.0) < 0.05
+    band = _localisation_of(_frames(lambda y: gdot * ly * (np.where(y > ly / 2, 0.5, -0.5))))
+    assert band["localised"] is True and band["localisation_D_excess"] > 0.2
+    slab = _localisation_of(_frames(lambda y: np.full_like(y, 0.3), void=(17.0, 20.0)))
+    assert slab["localisation_D_excess"] < 0.03          # D alone misses it
+    assert abs(slab["localisation_shear_fraction"]) < 0.05
+    assert slab["localised"] is True

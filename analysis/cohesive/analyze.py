@@ -18,7 +18,8 @@ from . import io
 #: keys of analysis.json taken from each family (with their *_err)
 KEYS = {
     "rheology": ("mu_star", "nu", "Z", "localisation_D", "localisation_D_noise",
-                 "localisation_D_excess", "shear_rate_max", "localised"),
+                 "localisation_D_excess", "localisation_shear_fraction", "shear_rate_max",
+                 "localised"),
     "microstructure": ("delta_nu", "ell_nu", "ell_p", "eps_p", "ell_v"),
     "network": ("mu_star_normal", "mu_star_tangential", "mu_star_fabric", "mu_star_eq81",
                 "mu_star_eq81_force", "mu_star_eq81_branch",

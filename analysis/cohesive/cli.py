@@ -23,7 +23,7 @@ def _cmd_summary(args: argparse.Namespace) -> int:
     if data.get("geometry") == "biperiodic":
         # localisation (section 5.1: shear bands from eta ~ 100) from the dump
         try:
-            from .rheology import LOCALISED_D, localisation
+            from .rheology import LOCALISED_D, SHEAR_FRACTION_MIN, localisation
             loc = localisation(args.run_dir)
         except ImportError as err:
             if not optional_dependency(err):
@@ -37,8 +37,9 @@ def _cmd_summary(args: argparse.Namespace) -> int:
             print(f"shear profile: D = {loc['localisation_D']:.3f} +/- "
                   f"{loc['localisation_D_err']:.3f} over {loc['localisation_layers']} layers "
                   f"(noise of the layer means {loc['localisation_D_noise']:.3f}, excess "
-                  f"{loc['localisation_D_excess']:.3f}): {verdict} (localised above an "
-                  f"excess of {LOCALISED_D})")
+                  f"{loc['localisation_D_excess']:.3f}; shear fraction "
+                  f"{loc['localisation_shear_fraction']:.2f}): {verdict} (localised above an "
+                  f"excess of {LOCALISED_D} or below a shear fraction of {SHEAR_FRACTION_MIN})")
     return 0
 
 

@@ -81,9 +81,17 @@ def shear_profiles(run_dir: str | Path, dy: float = 1.0, progress: bool = False)
 #: a shear band between rigid blocks D ~ 0.1 or more
 LOCALISED_D = 0.1
 
+#: shear fraction (fitted velocity difference across the layers over gdot H)
+#: below which a bi-periodic run is reported as localised although D is
+#: small: the 188 shear runs of the reduced campaign (n = 400, I = 0.01-0.3,
+#: eta = 0-70) give 0.94-1.06; runs from random gases at I = 0.3, eta = 30
+#: whose cohesive grains fractured into a slab sliding on its image give
+#: 0.00-0.04 (D 0.00-0.02), and 0.51 where a band formed inside the slab
+SHEAR_FRACTION_MIN = 0.8
 
-def homogeneity_frame(y: np.ndarray, vx: np.ndarray, ylo: float, ly: float,
-                      gdot: float, layers: int | None = None) -> tuple[float, float, np.ndarray, float]:
+
+def homogeneity_frame(y: np.ndarray, vx: np.ndarray, ylo: float, ly: float, gdot: float,
+                      layers: int | None = None) -> tuple[float, float, np.ndarray, float, float]:
     """Homogeneity of the shear in one frame of a bi-periodic cell (section 5.1).
 
     The mean v_x in ``layers`` layers (default: about one per d) across the
@@ -92,8 +100,15 @@ def homogeneity_frame(y: np.ndarray, vx: np.ndarray, ylo: float, ly: float,
     blocks.  The layer means carry the noise of the velocity fluctuations,
     D_noise = sqrt(<var_k / n_k>)/(gdot H) (var_k, n_k: variance of v_x and
     number of grains in layer k), large at small I where the fluctuations are
-    large against gdot d.  Returns D, the largest layer-to-layer shear rate
-    over gdot, the layer velocities minus their mean over gdot H, and D_noise."""
+    large against gdot d.  D alone misses a band that sits where the fit
+    does not look: at the Lees-Edwards boundary, or across a void layer
+    that no grain holds (a cohesive slab that fractured and slides on its
+    image, section 5.1), where every layer moves with the same velocity and
+    the fitted line is flat; the shear fraction, the fitted velocity
+    difference across the cell over gdot H, is 1 for homogeneous shear and
+    0 for such a slab.  Returns D, the largest layer-to-layer shear rate
+    over gdot, the layer velocities minus their mean over gdot H, D_noise
+    and the shear fraction."""
     nb = layers or max(4, int(round(ly)))
     frac = np.mod(np.asarray(y) - ylo, ly) / ly
     k = np.minimum((frac * nb).astype(int), nb - 1)
@@ -108,20 +123,26 @@ def homogeneity_frame(y: np.ndarray, vx: np.ndarray, ylo: float, ly: float,
     var = np.maximum(v2 - v ** 2, 0.0) * cnt / np.maximum(cnt - 1, 1)   # unbiased
     D_noise = float(np.sqrt(np.mean(var[good] / cnt[good])) / V)
     rate_max = float(np.max(np.abs(np.diff(v))) * nb / V)
-    return D, rate_max, (v - v.mean()) / V, D_noise
+    return D, rate_max, (v - v.mean()) / V, D_noise, float(slope / V)
 
 
-def finish_localisation(D: list, rate: list, noise: list, layers: int | None) -> dict:
+def finish_localisation(D: list, rate: list, noise: list, fraction: list,
+                        layers: int | None) -> dict:
     """The frame averages of :func:`localisation` from the per-frame
-    :func:`homogeneity_frame` values."""
+    :func:`homogeneity_frame` values: localised when the excess D is above
+    LOCALISED_D (a band inside the layers) or the shear fraction below
+    SHEAR_FRACTION_MIN (the shear taken up where no layer sees it)."""
     D2 = np.array(D) ** 2
     excess = np.sqrt(np.maximum(D2 - np.array(noise) ** 2, 0.0))
     D_excess = float(np.mean(excess))
+    shear_fraction = float(np.mean(fraction))
     return {"localisation_D": float(np.mean(D)),
             "localisation_D_err": mean_error(D),
             "localisation_D_noise": float(np.mean(noise)),
             "localisation_D_excess": D_excess,
-            "shear_rate_max": float(np.mean(rate)), "localised": bool(D_excess > LOCALISED_D),
+            "localisation_shear_fraction": shear_fraction,
+            "shear_rate_max": float(np.mean(rate)),
+            "localised": bool(D_excess > LOCALISED_D or shear_fraction < SHEAR_FRACTION_MIN),
             "localisation_layers": layers}
 
 
@@ -131,8 +152,10 @@ def localisation(run_dir: str | Path, progress: bool = False) -> dict:
     ``localisation_D`` is the measured D, ``localisation_D_noise`` what the
     noise of the layer means alone gives, ``localisation_D_excess`` =
     sqrt(D^2 - D_noise^2) (0 when D is all noise) the part a non-linear mean
-    profile makes; ``localised`` = D_excess > LOCALISED_D (the paper sees
-    shear bands from eta ~ 100).  Needs only the atom dump."""
+    profile makes, ``localisation_shear_fraction`` the share of the imposed
+    velocity difference taken up across the layers; ``localised`` =
+    D_excess > LOCALISED_D or shear fraction < SHEAR_FRACTION_MIN (the paper
+    sees shear bands from eta ~ 100).  Needs only the atom dump."""
     return Rheology.of_run(run_dir, progress=progress, contacts=False).results.localisation
 
 
@@ -168,7 +191,7 @@ class Rheology(RunAnalysis):
         # bi-periodic cells: Lees-Edwards images at +-gdot L_y (gdot = I with P = m = 1)
         self._profiles = ProfileAccumulator(self.dy,
                                             shear_rate=self.gdot if self.periodic else 0.0)
-        self._loc = ([], [], [])
+        self._loc = ([], [], [], [])
         self._layers = None
 
     def _single_frame(self):
@@ -179,9 +202,9 @@ class Rheology(RunAnalysis):
             self._profiles.add(frame, contacts)
         if self.periodic:
             self._layers = self._layers or max(4, int(round(frame.box.ly)))
-            d, r, _, dn = homogeneity_frame(frame.y, frame.vx, frame.box.ylo, frame.box.ly,
-                                            self.gdot, self._layers)
-            for acc, v in zip(self._loc, (d, r, dn)):
+            d, r, _, dn, sf = homogeneity_frame(frame.y, frame.vx, frame.box.ylo, frame.box.ly,
+                                                self.gdot, self._layers)
+            for acc, v in zip(self._loc, (d, r, dn, sf)):
                 acc.append(v)
 
     def _conclude(self):
