@@ -351,11 +351,20 @@ def test_campaign_files_of_the_repository(tmp_path):
     full = sweep.load_campaign(INPUTS / "campaigns" / "full.toml", results=tmp_path)
     grid = [p for p in full.points if p.sweep == "plane_shear"]
     etas = sorted({float(p.variables["eta"]) for p in grid})
-    assert len(grid) == 216 and len(etas) == 36 and etas[0] == 0 and etas[-1] == 85
+    # issue 16: 6 I x 12 eta, 4 replicas, continued along eta then I
+    assert len(grid) == 288 and len(etas) == 12 and etas[0] == 0 and etas[-1] == 85
+    assert {p.replica for p in grid} == {0, 1, 2, 3}
     assert {p.variables["h0"] for p in grid} == {"1e-05"} and {p.variables["n"] for p in grid} == {"800"}
+    assert {p.variables["target_err"] for p in grid} == {"0.04"}
+    heads = [p for p in grid if p.predecessor is None]
+    assert len(heads) == 4 and all(float(p.variables["I"]) == 0.01 for p in heads)
+    assert all(p.continuation for p in grid)
+    assert not any(p.continuation for p in full.points if p.deck == "chute")
     script = sweep.write_slurm(full)
     assert subprocess.run(["bash", "-n", str(script)]).returncode == 0
-    assert f"#SBATCH --array=1-{len(full.points)}%100\n" in script.read_text()
+    # continued points go in waves (each after the one before): 12 eta + 6 I - 1
+    assert f"the {len(full.points)} points not done" in script.read_text()
+    assert "in 17 waves" in script.read_text()
 
 
 
