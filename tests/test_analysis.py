@@ -334,3 +334,36 @@ def test_localisation_sees_homogeneous_band_and_fractured_slab():
     assert slab["localisation_D_excess"] < 0.03          # D alone misses it
     assert abs(slab["localisation_shear_fraction"]) < 0.05
     assert slab["localised"] is True
+
+
+def test_band_position_width_and_concentration():
+    """band_frame on synthetic profiles: homogeneous shear spreads over the
+    cell (width ~ H, concentration ~ 0); a sharp step at mid-height is one
+    band of the width of a layer at that height (concentration ~ 1); a band
+    through the Lees-Edwards boundary or across a void is found where it is,
+    which a straight-line fit cannot do; a tanh band of half-width 1.5 has a
+    participation width of 3 x 1.5 ((int sech^2)^2 / int sech^4 = 3 a)."""
+    ly, gdot, V = 20.0, 0.1, 2.0
+
+    def bands(frames):
+        rows = [rheology.band_frame(y, vx, 0.0, ly, gdot, 20) for y, vx in frames]
+        return np.array(rows).T
+
+    pos, width, conc = bands(_frames(lambda y: gdot * (y - ly / 2)))
+    assert np.mean(width) / ly > 0.8 and np.mean(conc) < 0.3
+    pos, width, conc = bands(_frames(lambda y: V * np.where(y > ly / 2, 0.5, -0.5)))
+    assert np.allclose(pos, ly / 2, atol=0.2) and np.allclose(width, 1.0, atol=0.15)
+    assert np.mean(conc) > 0.9
+    # the whole jump at the periodic boundary: every layer at the same v_x
+    pos, width, conc = bands(_frames(lambda y: np.full_like(y, 0.3)))
+    assert np.all(np.minimum(pos, ly - pos) < 0.2) and np.mean(conc) > 0.9
+    # a slab across the periodic boundary with a void from 14 to 17: rigid,
+    # so the grains above the void move with the image of those at the
+    # bottom (+ gdot H); the band is the gap, 15.5 (layer centres 13.5, 17.5)
+    pos, width, conc = bands(_frames(lambda y: np.where(y > 15.5, 0.3 + V, 0.3),
+                                     void=(14.0, 17.0)))
+    assert np.allclose(pos, 15.5, atol=0.2) and np.allclose(width, 4.0, atol=0.3)
+    # a smooth band: v = (V/2) tanh((y - 6)/1.5)
+    pos, width, conc = bands(_frames(lambda y: 0.5 * V * np.tanh((y - 6.0) / 1.5), n=2000))
+    assert abs(np.mean(pos) - 6.0) < 0.3
+    assert abs(np.mean(width) - 3.0 * 1.5) < 0.4

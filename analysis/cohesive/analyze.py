@@ -19,7 +19,7 @@ from . import io
 KEYS = {
     "rheology": ("mu_star", "nu", "Z", "localisation_D", "localisation_D_noise",
                  "localisation_D_excess", "localisation_shear_fraction", "shear_rate_max",
-                 "localised"),
+                 "localised", "band_width", "band_width_over_H", "band_concentration"),
     "microstructure": ("delta_nu", "ell_nu", "ell_p", "eps_p", "ell_v"),
     "network": ("mu_star_normal", "mu_star_tangential", "mu_star_fabric", "mu_star_eq81",
                 "mu_star_eq81_force", "mu_star_eq81_branch",

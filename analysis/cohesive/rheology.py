@@ -126,6 +126,72 @@ def homogeneity_frame(y: np.ndarray, vx: np.ndarray, ylo: float, ly: float, gdot
     return D, rate_max, (v - v.mean()) / V, D_noise, float(slope / V)
 
 
+def band_frame(y: np.ndarray, vx: np.ndarray, ylo: float, ly: float, gdot: float,
+               layers: int | None = None) -> tuple[float, float, float]:
+    """Where and how wide the shear sits in one frame of a bi-periodic cell
+    (the shear bands of section 5.1, issue 16).
+
+    The mean v_x of the grains in ``layers`` layers across the height H; the
+    velocity jumps between consecutive layers that hold grains (an empty
+    layer, a void, is crossed by one jump), the last one through the
+    Lees-Edwards boundary, where the image above moves faster by gdot H, so
+    that the jumps m_j over gaps l_j sum to gdot H.  The width is the
+    participation length of the shear-rate profile,
+    w = (sum m_j)^2 / sum (m_j^2 / l_j): H for homogeneous shear, l for all
+    of it across one gap of length l (the noise of the layer means, which
+    would narrow it, taken out).  The position is the circular mean of
+    the gaps' mid-heights weighted by their jumps (a band at the periodic
+    boundary is as much a band as one inside), and the concentration the
+    length of that resultant over sum m_j = gdot H: 0 for homogeneous shear,
+    1 for a single sharp band (up to the noise of the layer means); the
+    position means nothing when it is near 0.
+    Returns (position from ylo in [0, H), width, concentration)."""
+    nb = layers or max(4, int(round(ly)))
+    frac = np.mod(np.asarray(y) - ylo, ly) / ly
+    k = np.minimum((frac * nb).astype(int), nb - 1)
+    cnt = np.bincount(k, minlength=nb)
+    full = np.flatnonzero(cnt > 0)
+    if full.size < 2:
+        return float("nan"), float("nan"), float("nan")
+    n_k = cnt[full]
+    v = np.bincount(k, weights=vx, minlength=nb)[full] / n_k
+    v2 = np.bincount(k, weights=np.asarray(vx) ** 2, minlength=nb)[full] / n_k
+    # variance of each layer mean (unbiased; a layer of one grain: none known)
+    var_mean = np.maximum(v2 - v ** 2, 0.0) / np.maximum(n_k - 1, 1)
+    yc = (full + 0.5) * ly / nb
+    V = gdot * ly
+    jumps = np.append(np.diff(v), v[0] + V - v[-1])
+    gaps = np.append(np.diff(yc), yc[0] + ly - yc[-1])
+    mids = np.mod(yc + 0.5 * gaps, ly)
+    # the noise of the layer means adds var(m_j) to each m_j^2: take it out,
+    # within the bound w <= H of a uniform profile
+    noise = (var_mean + np.roll(var_mean, -1)) / gaps
+    width = float(min(ly, jumps.sum() ** 2 / max(np.sum(jumps ** 2 / gaps - noise), 1e-300)))
+    phase = np.exp(2j * np.pi * mids / ly)
+    resultant = np.sum(jumps * phase)
+    concentration = float(abs(resultant) / jumps.sum())
+    position = float(np.mod(np.angle(resultant) * ly / (2 * np.pi), ly))
+    return position, width, concentration
+
+
+def finish_band(rows: list[tuple], summary: dict) -> dict:
+    """The per-frame (step, H, :func:`band_frame` values) of a run as series
+    over the strain (from the first frame) and their frame means:
+    ``band_width`` (d), ``band_width_over_H`` (1 for homogeneous shear) and
+    ``band_concentration``."""
+    if not rows:
+        return {}
+    step, height, pos, width, conc = np.array(rows, float).T
+    dt = float(summary.get("timestep", 1.0))
+    gdot = float(summary.get("I", 0.0))      # P = m = 1: gdot = I
+    return {"band_width": float(np.nanmean(width)),
+            "band_width_over_H": float(np.nanmean(width / height)),
+            "band_concentration": float(np.nanmean(conc)),
+            "band_series": {"strain": (gdot * dt * (step - step[0])).tolist(),
+                            "position": pos.tolist(), "width": width.tolist(),
+                            "H": height.tolist(), "concentration": conc.tolist()}}
+
+
 def finish_localisation(D: list, rate: list, noise: list, fraction: list,
                         layers: int | None) -> dict:
     """The frame averages of :func:`localisation` from the per-frame
@@ -192,6 +258,7 @@ class Rheology(RunAnalysis):
         self._profiles = ProfileAccumulator(self.dy,
                                             shear_rate=self.gdot if self.periodic else 0.0)
         self._loc = ([], [], [], [])
+        self._band = []
         self._layers = None
 
     def _single_frame(self):
@@ -206,6 +273,9 @@ class Rheology(RunAnalysis):
                                                 self.gdot, self._layers)
             for acc, v in zip(self._loc, (d, r, dn, sf)):
                 acc.append(v)
+            self._band.append((frame.step, frame.box.ly,
+                               *band_frame(frame.y, frame.vx, frame.box.ylo, frame.box.ly,
+                                           self.gdot, self._layers)))
 
     def _conclude(self):
         if self.use_contacts:
@@ -213,6 +283,8 @@ class Rheology(RunAnalysis):
             self.results.profiles = self._profiles.result()
         self.results.localisation = (finish_localisation(*self._loc, self._layers)
                                      if self.periodic else None)
+        self.results.band = (finish_band(self._band, self.reader.summary)
+                             if self.periodic else None)
 
 
 def fit_linear(x: np.ndarray, y: np.ndarray, err: np.ndarray | None = None) -> dict:
@@ -376,6 +448,8 @@ def analyze(run_dir: str | Path, dy: float = 1.0, figures: bool = True,
                    "profiles": prof.as_dict()})
     if res.localisation is not None:
         result.update(res.localisation)
+    if res.band:
+        result.update(res.band)
     if figures:
         plot_time_series(ts, run_dir / "rheology_time_series.png")
         plot_profiles(prof, run_dir / "fig4_profiles.png")
