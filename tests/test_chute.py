@@ -214,3 +214,45 @@ def test_ramp_down_finds_the_stopping_angle(tmp_path):
     print(f"theta_stop = {theta_stop:.2f} degrees at d theta/dt = -0.25 degrees per sqrt(d/g)")
     assert 5.0 < theta_stop < 22.0
     assert f"flow stopped at theta = {theta_stop:.2f}" in text
+
+
+def _run_chute_failing(out: Path, **variables) -> str:
+    """Run the chute deck expecting it to stop with an error: its screen."""
+    out.mkdir(parents=True, exist_ok=True)
+    cmd = [LMP, "-in", str(INPUTS / "chute.in"), "-nocite", "-log", "none",
+           "-var", "deckdir", f"{INPUTS}/", "-var", "out", str(out)]
+    for key, value in variables.items():
+        cmd += ["-var", key, str(value)]
+    proc = subprocess.run(cmd, cwd=out, capture_output=True, text=True, timeout=300)
+    assert proc.returncode != 0
+    return proc.stdout + proc.stderr
+
+
+def test_continuation_from_another_chute_run(tmp_path):
+    """-var from RUN_DIR (section 6.1: a steady state at one Bo_g starts the
+    next): the run starts from the source's final state (its grains, base
+    and step counter; the flow time counts from the start), with its own
+    Bo_g, decides steady, writes its own final.restart; the summary records
+    the source.  The same n and L are required, with an error naming from."""
+    src = tmp_path / "bog0"
+    first = run_chute(src, theta=22, Bog=0, time=20, frames=4, **SMALL)
+    assert first["state"] == "steady" and (src / "final.restart").is_file()
+    assert first["from"] == "none"
+    cont = tmp_path / "bog10"
+    second = run_chute(cont, theta=22, Bog=10, time=20, frames=4, **{"from": src}, **SMALL)
+    assert second["from"] == str(src) and second["Bog"] == 10
+    assert second["state"] == "steady" and (cont / "final.restart").is_file()
+    assert second["steps"] > first["steps"]              # the source's counter goes on
+    # the flow time of the decision counts from this run's start, not the source's
+    assert second["time_to_decision"] < first["steps"] * first["timestep"]
+    # the cohesive flow is slower than the cohesionless one it started from
+    assert second["flow_rate"] < first["flow_rate"]
+    screen = _run_chute_failing(tmp_path / "bad_n", theta=22, Bog=10, **{"from": src},
+                                **dict(SMALL, n=301))
+    assert f"ERROR: variable from = {src}: its state has 320 grains, this run 321" in screen
+    screen = _run_chute_failing(tmp_path / "bad_L", theta=22, Bog=10, **{"from": src},
+                                **dict(SMALL, L=21, nbase=20))
+    assert f"ERROR: variable from = {src}: its cell is 20 d long, this run L = 21" in screen
+    screen = _run_chute_failing(tmp_path / "none", theta=22, **{"from": tmp_path / "nowhere"},
+                                **SMALL)
+    assert "final.restart not found" in screen
