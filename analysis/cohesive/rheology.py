@@ -90,6 +90,20 @@ LOCALISED_D = 0.1
 SHEAR_FRACTION_MIN = 0.8
 
 
+def _layer_means(y: np.ndarray, vx: np.ndarray, ylo: float, ly: float,
+                 layers: int | None) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """``layers`` (default about one per d) layers across the height ly of a
+    periodic cell from ylo: the number of layers, the grains in each, and the
+    mean v_x and mean v_x^2 of each (0 where a layer is empty)."""
+    nb = layers or max(4, int(round(ly)))
+    frac = np.mod(np.asarray(y) - ylo, ly) / ly
+    k = np.minimum((frac * nb).astype(int), nb - 1)
+    cnt = np.bincount(k, minlength=nb)
+    v = np.bincount(k, weights=vx, minlength=nb) / np.maximum(cnt, 1)
+    v2 = np.bincount(k, weights=np.asarray(vx) ** 2, minlength=nb) / np.maximum(cnt, 1)
+    return nb, cnt, v, v2
+
+
 def homogeneity_frame(y: np.ndarray, vx: np.ndarray, ylo: float, ly: float, gdot: float,
                       layers: int | None = None) -> tuple[float, float, np.ndarray, float, float]:
     """Homogeneity of the shear in one frame of a bi-periodic cell (section 5.1).
@@ -109,12 +123,7 @@ def homogeneity_frame(y: np.ndarray, vx: np.ndarray, ylo: float, ly: float, gdot
     0 for such a slab.  Returns D, the largest layer-to-layer shear rate
     over gdot, the layer velocities minus their mean over gdot H, D_noise
     and the shear fraction."""
-    nb = layers or max(4, int(round(ly)))
-    frac = np.mod(np.asarray(y) - ylo, ly) / ly
-    k = np.minimum((frac * nb).astype(int), nb - 1)
-    cnt = np.bincount(k, minlength=nb)
-    v = np.bincount(k, weights=vx, minlength=nb) / np.maximum(cnt, 1)
-    v2 = np.bincount(k, weights=np.asarray(vx) ** 2, minlength=nb) / np.maximum(cnt, 1)
+    nb, cnt, v, v2 = _layer_means(y, vx, ylo, ly, layers)
     yc = (np.arange(nb) + 0.5) / nb
     good = cnt > 1
     slope, icpt = np.polyfit(yc[good], v[good], 1)
@@ -146,16 +155,11 @@ def band_frame(y: np.ndarray, vx: np.ndarray, ylo: float, ly: float, gdot: float
     1 for a single sharp band (up to the noise of the layer means); the
     position means nothing when it is near 0.
     Returns (position from ylo in [0, H), width, concentration)."""
-    nb = layers or max(4, int(round(ly)))
-    frac = np.mod(np.asarray(y) - ylo, ly) / ly
-    k = np.minimum((frac * nb).astype(int), nb - 1)
-    cnt = np.bincount(k, minlength=nb)
+    nb, cnt, v_all, v2_all = _layer_means(y, vx, ylo, ly, layers)
     full = np.flatnonzero(cnt > 0)
     if full.size < 2:
         return float("nan"), float("nan"), float("nan")
-    n_k = cnt[full]
-    v = np.bincount(k, weights=vx, minlength=nb)[full] / n_k
-    v2 = np.bincount(k, weights=np.asarray(vx) ** 2, minlength=nb)[full] / n_k
+    n_k, v, v2 = cnt[full], v_all[full], v2_all[full]
     # variance of each layer mean (unbiased; a layer of one grain: none known)
     var_mean = np.maximum(v2 - v ** 2, 0.0) / np.maximum(n_k - 1, 1)
     yc = (full + 0.5) * ly / nb

@@ -78,7 +78,8 @@ CHAIN_VARS = {"shear": ("eta", "I"), "walls": ("eta", "I"), "chute": ("Bog", "th
 #: analysis.json keys copied into the table
 ANALYSIS_KEYS = ("localisation_D", "localisation_D_noise", "localisation_D_excess",
                  "localisation_shear_fraction", "band_width", "band_width_over_H",
-                 "band_concentration", "shear_rate_max", "localised", "delta_nu", "ell_nu", "ell_p", "eps_p", "ell_v", "mu_star_normal",
+                 "band_concentration", "shear_rate_max", "localised", "delta_nu", "ell_nu",
+                 "ell_p", "eps_p", "ell_v", "mu_star_normal",
                  "mu_star_tangential", "mu_star_fabric", "mu_star_eq81", "sliding_fraction",
                  "std_N_over_Nc", "h_star", "h_star_eq44", "plug_thickness", "surface",
                  "nu_bulk", "tau_over_syy", "tau_over_P", "tan_theta")
