@@ -20,6 +20,9 @@
   (its log reads that final.restart), a failed predecessor's successors from
   a random gas (said in stdout.txt and --list), resumed points that keep
   the start they had, the Slurm waves, the refusal on the chute deck;
+  ``chain`` (the variables and order of the chains); the final states
+  archived (final.restart.gz), from which a campaign moved to a new machine
+  with only its committed files continues;
 - ``cohesive sweep-compare`` on fake tables.
 """
 
@@ -274,6 +277,11 @@ BAD_CAMPAIGNS = [
      'grid = { seed = [1, 2] }\n', "the replicas set the seeds; give the first in vars.seed"),
     ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\nreplicas = 4\n'
      'vars = { seed = "abc" }\n', "vars.seed = 'abc': the first seed of the replicas must be"),
+    ('name = "x"\ncontinuation = true\n[[sweep]]\nname = "a"\ndeck = "shear"\n'
+     'chain = ["h0"]\ngrid = { eta = [0, 1] }\n',
+     "chain = ['h0']: one or two grid variables, the first the chains run along"),
+    ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\nchain = ["eta"]\n'
+     'grid = { eta = [0, 1] }\n', "chain = ['eta'] needs continuation = true"),
 ]
 
 
@@ -359,7 +367,11 @@ def test_campaign_files_of_the_repository(tmp_path):
     heads = [p for p in grid if p.predecessor is None]
     assert len(heads) == 4 and all(float(p.variables["I"]) == 0.01 for p in heads)
     assert all(p.continuation for p in grid)
-    assert not any(p.continuation for p in full.points if p.deck == "chute")
+    stiff = {p.key: (p.predecessor or "").split("/")[-1] for p in full.points
+             if p.sweep == "chute_stiffness"}
+    assert stiff == {"Bog0_h00.0001": "", "Bog0_h01e-05": "Bog0_h00.0001",
+                     "Bog0_h01e-06": "Bog0_h01e-05", "Bog100_h00.0001": "Bog0_h00.0001",
+                     "Bog100_h01e-05": "Bog100_h00.0001", "Bog100_h01e-06": "Bog100_h01e-05"}
     script = sweep.write_slurm(full)
     assert subprocess.run(["bash", "-n", str(script)]).returncode == 0
     # continued points go in waves (each after the one before): 12 eta + 6 I - 1
@@ -417,6 +429,15 @@ def test_chain_order(tmp_path):
     assert [pts[f"b/eta{e}"].predecessor for e in (1, 2, 3)] == [None, "b/eta1", "b/eta2"]
     assert not pts["c/eta2"].continuation and pts["c/eta2"].predecessor is None
     assert all(p.predecessor is None for p in _points(TINY, tmp_path).values())
+    # chain = [...]: along and across in the order of the grid lists (a
+    # stiffness study from soft to stiff, the heads linked along Bo_g)
+    text = CHAINED + ('[[sweep]]\nname = "k"\ndeck = "shear"\nchain = ["h0", "eta"]\n'
+                      'grid = {{ h0 = [1e-4, 1e-5, 1e-6], eta = [70, 0] }}\n')
+    pts = _points(text, tmp_path)
+    pred = {k[2:]: (v.predecessor or "")[2:] for k, v in pts.items() if k.startswith("k/")}
+    assert pred == {"h00.0001_eta70": "", "h01e-05_eta70": "h00.0001_eta70",
+                    "h01e-06_eta70": "h01e-05_eta70", "h00.0001_eta0": "h00.0001_eta70",
+                    "h01e-05_eta0": "h00.0001_eta0", "h01e-06_eta0": "h01e-05_eta0"}
 
 
 @pytest.fixture(scope="module")
@@ -472,6 +493,37 @@ def test_continued_points_start_from_their_predecessor(chained_grid):
         assert rows[key]["stop_rule"] == "min_strain"
     proc = _cohesive("sweep", camp, "--results", work / "results", "--list", cwd=work)
     assert "done       shear/I0.3_eta10  [from shear/I0.3_eta0]" in proc.stdout, proc.stdout
+
+
+def test_continuation_from_the_committed_archive(chained_grid, tmp_path):
+    """A continued point's final state is archived (final.restart.gz, the same
+    bytes); a campaign moved to a new machine with only the committed files
+    (small outputs and the archive) continues its successors from it."""
+    work, camp = chained_grid
+    root = work / "results" / "chained" / "shear"
+    import gzip
+    for key in ("I0.2_eta0", "I0.2_eta10", "I0.3_eta0", "I0.3_eta10"):
+        with gzip.open(root / key / "final.restart.gz", "rb") as fh:
+            assert fh.read() == (root / key / "final.restart").read_bytes()
+    # the new machine: what git would carry of the chain's first point only
+    moved = tmp_path / "results" / "chained" / "shear"
+    (moved / "I0.2_eta0").mkdir(parents=True)
+    for name in ("params.json", "summary.json", "analysis.json", "timing.json",
+                 "final.restart.gz"):
+        (moved / "I0.2_eta0" / name).write_bytes((root / "I0.2_eta0" / name).read_bytes())
+    _cohesive("sweep", camp, "--results", tmp_path / "results", "--jobs", 2, "--quiet",
+              cwd=tmp_path)
+    for key in ("I0.2_eta10", "I0.3_eta0"):
+        (line,) = _start_lines(moved / key)
+        assert " -var from ../I0.2_eta0 " in line and "start (from shear/I0.2_eta0)" in line
+        log = (moved / key / "log.lammps").read_text(errors="replace")
+        assert "Reading restart file" in log and "fix             closing" not in log
+        # the same start gives the same run as on the first machine
+        a = json.loads((moved / key / "summary.json").read_text())
+        b = json.loads((root / key / "summary.json").read_text())
+        assert a["mu_star"] == b["mu_star"] and a["steps"] == b["steps"]
+    assert (moved / "I0.2_eta0" / "final.restart").read_bytes() == \
+        (root / "I0.2_eta0" / "final.restart").read_bytes()
 
 
 def _failing_lmp(tmp_path: Path, pattern: str) -> Path:

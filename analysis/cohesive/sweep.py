@@ -30,7 +30,12 @@ chain over increasing eta, the chains' first points linked along increasing
 I (``plan_chains``); each point starts from the final state of its
 predecessor (``-var from``) once that one has finished, from a random gas if
 it failed.  The choice is recorded in ``params.json`` (``start``), so a
-resumed point continues the same run.
+resumed point continues the same run.  ``chain = ["h0", "Bog"]`` in a sweep
+sets the variables the chains run along and link along, in the order of
+their grid lists (a stiffness study from soft to stiff).  A continued point's
+final state is also kept compressed (``final.restart.gz``, about 100 kB at
+n = 800), the one file beside the small outputs that is committed: on a new
+machine the points continuing it start from it, as on the machine it ran on.
 
 Local mode runs the pending points over the cores (``--jobs``) with a
 progress bar.  ``--slurm`` writes a job-array script and runs nothing: each
@@ -42,6 +47,7 @@ the done points into ``table.csv`` and ``table.json``.
 from __future__ import annotations
 
 import csv
+import gzip
 import itertools
 import json
 import math
@@ -106,6 +112,9 @@ class Point:
     continuation: bool = False
     #: ident (sweep/key) of the planned predecessor, None: a chain's first point
     predecessor: str | None = None
+    #: the sweep's ``chain``: the variables its chains run and link along, in
+    #: the order of their grid lists (empty: CHAIN_VARS, ascending)
+    chain: tuple = ()
     #: the grid point's key, shared by its replicas (``key`` without ``_seedN``)
     group: str = ""
     #: which replica of the grid point (0: the deck's seed, the key alone)
@@ -231,6 +240,15 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
             if var in runner_vars:
                 raise CampaignError(f"{where} ({sname}): {var} is set by the runner"
                                     + (" (continuation = true)" if var == "from" else ""))
+        chain = sw.get("chain", [])
+        if (not isinstance(chain, list) or len(chain) > 2
+                or not all(isinstance(v, str) and v in grid for v in chain)):
+            raise CampaignError(f"{where} ({sname}): chain = {chain!r}: one or two grid "
+                                "variables, the first the chains run along, the second the one "
+                                "their first points link along (in the order of the grid lists)")
+        if chain and not continuation:
+            raise CampaignError(f"{where} ({sname}): chain = {chain!r} needs continuation = true")
+        order = {v: [_number(x) for x in grid[v]] for v in chain}
         checkpoint = sw.get("checkpoint", 2.0 if deck in CHECKPOINTING else 0.0)
         if isinstance(checkpoint, bool) or not isinstance(checkpoint, (int, float)):
             raise CampaignError(f"{where} ({sname}): checkpoint = {checkpoint!r}: the strain "
@@ -275,9 +293,9 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
                 points.append(Point(sweep=sname, deck=deck, key=key, variables=rv, grid=rg,
                                     run_dir=camp.root / sname / key, checkpoint=checkpoint,
                                     np=np_, continuation=continuation, group=group,
-                                    replica=r, replicas=replicas))
+                                    replica=r, replicas=replicas, chain=tuple(chain)))
         if continuation:
-            for p, pred in zip(points, plan_chains(points)):
+            for p, pred in zip(points, plan_chains(points, order)):
                 p.predecessor = pred
         camp.points += points
     return camp
@@ -322,9 +340,13 @@ def _chain_value(v, name: str) -> float:
                             f"be numbers (got {v!r})") from None
 
 
-def plan_chains(points: list[Point]) -> list[str | None]:
+def plan_chains(points: list[Point], order: dict | None = None) -> list[str | None]:
     """The predecessor (ident) of each point of one sweep, None for the first
     point of a family.
+
+    The chains run along the sweep's ``chain`` variables (Point.chain) in the
+    order of their grid lists (``order``: variable -> values as in the keys),
+    else along CHAIN_VARS of the deck in increasing order, as follows.
 
     A family is the points that share every grid value other than eta and I
     (CHAIN_VARS; for the chute Bo_g and theta): seeds, friction, ... are never
@@ -336,22 +358,34 @@ def plan_chains(points: list[Point]) -> list[str | None]:
     per finished point (the wavefront of the (I, eta) grid), so --jobs keeps
     its cores busy after the first point.  The chain of the lowest I (the
     costliest points: most steps per strain) starts first."""
+    order = order or {}
+
+    def chain_vars(p: Point) -> tuple[str, str]:
+        if p.chain:
+            return (p.chain + ("",))[:2]
+        return CHAIN_VARS.get(p.deck, ("eta", "I"))
+
+    def rank(p: Point, var: str) -> float:
+        if var not in p.grid:
+            return 0.0
+        if var in order:
+            return float(order[var].index(_number(p.grid[var])))
+        return _chain_value(p.variables[var], var)
+
     families: dict[tuple, list[Point]] = {}
     for p in points:
-        along, across = CHAIN_VARS.get(p.deck, ("eta", "I"))
+        along, across = chain_vars(p)
         fam = tuple((k, _number(v)) for k, v in p.grid.items() if k not in (along, across))
         families.setdefault(fam, []).append(p)
     pred: dict[str, str | None] = {}
     for members in families.values():
-        along, across = CHAIN_VARS.get(members[0].deck, ("eta", "I"))
+        along, across = chain_vars(members[0])
         by_i: dict[float, list[Point]] = {}
         for p in members:
-            i = _chain_value(p.variables[across], across) if across in p.grid else 0.0
-            by_i.setdefault(i, []).append(p)
+            by_i.setdefault(rank(p, across), []).append(p)
         heads: list[Point] = []
         for i in sorted(by_i):
-            chain = sorted(by_i[i], key=lambda p: _chain_value(p.variables[along], along)
-                           if along in p.grid else 0.0)
+            chain = sorted(by_i[i], key=lambda p: rank(p, along))
             pred[chain[0].ident] = heads[-1].ident if heads else None
             for a, b in zip(chain, chain[1:]):
                 pred[b.ident] = a.ident
@@ -394,9 +428,47 @@ def recorded_start(point: Point) -> dict | None:
     return json.loads(params_file.read_text()).get("start")
 
 
+#: a continued point's final state, compressed: committed with the small
+#: outputs, so that its successors continue it on any machine
+FINAL_ARCHIVE = "final.restart.gz"
+
+
+def archive_final_state(run_dir: Path) -> Path | None:
+    """Write run_dir/final.restart.gz from final.restart (if newer or missing;
+    no time stamp in it, so the same state gives the same bytes); None if the
+    run left no final.restart."""
+    src, dst = run_dir / "final.restart", run_dir / FINAL_ARCHIVE
+    if not src.is_file():
+        return None
+    if dst.is_file() and dst.stat().st_mtime >= src.stat().st_mtime:
+        return dst
+    tmp = run_dir / (FINAL_ARCHIVE + ".tmp")
+    with open(src, "rb") as fin, open(tmp, "wb") as raw, \
+            gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0) as fout:
+        shutil.copyfileobj(fin, fout)
+    tmp.replace(dst)
+    return dst
+
+
+def restore_final_state(run_dir: Path) -> bool:
+    """Make run_dir/final.restart exist, from final.restart.gz if need be
+    (a point finished on another machine); False if neither exists."""
+    target, archive = run_dir / "final.restart", run_dir / FINAL_ARCHIVE
+    if target.is_file():
+        return True
+    if not archive.is_file():
+        return False
+    tmp = run_dir / "final.restart.tmp"
+    with gzip.open(archive, "rb") as fin, open(tmp, "wb") as fout:
+        shutil.copyfileobj(fin, fout)
+    tmp.replace(target)
+    return True
+
+
 def finished(camp: Campaign, ident: str) -> bool:
     """Whether the point `ident` of the campaign has a finished run (its
-    summary.json, params of the campaign) with a final.restart to continue from."""
+    summary.json, params of the campaign) with a final state to continue from
+    (final.restart, or final.restart.gz)."""
     match = [p for p in camp.points if p.ident == ident]
     if not match:
         return False
@@ -404,7 +476,9 @@ def finished(camp: Campaign, ident: str) -> bool:
         st = status(match[0])
     except CampaignError:
         return False
-    return st in ("done", "analyze") and (match[0].run_dir / "final.restart").is_file()
+    run_dir = match[0].run_dir
+    return st in ("done", "analyze") and ((run_dir / "final.restart").is_file()
+                                          or (run_dir / FINAL_ARCHIVE).is_file())
 
 
 def plan_start(camp: Campaign, point: Point) -> dict | None:
@@ -575,6 +649,11 @@ def run_point(camp: Campaign, point: Point, launcher: str = "auto", lmp: str | N
                 for dump in ("dump.atoms.lammpstrj", "dump.contacts"):
                     truncate_dump(point.run_dir / dump, step)
             (point.run_dir / "FAILED").unlink(missing_ok=True)
+            if start is not None and start.get("from"):
+                pred_dir = camp.root / start["from"]
+                if not restore_final_state(pred_dir):
+                    raise CampaignError(f"{point.ident}: starts from {start['from']}, whose "
+                                        f"folder {pred_dir} has no final.restart(.gz)")
             cmd = point_command(camp, point, resume, launcher, lmp, start)
             how = "resume" if resume else "start"
             if start is not None:
@@ -595,6 +674,8 @@ def run_point(camp: Campaign, point: Point, launcher: str = "auto", lmp: str | N
                 tail = _error_tail(point.run_dir)
                 (point.run_dir / "FAILED").write_text(f"exit code {rc}\n{tail}\n")
                 raise CampaignError(f"{point.ident}: lmp exited with {rc}: {tail}")
+            if point.continuation:
+                archive_final_state(point.run_dir)
             timing = {"lmp_seconds": seconds, "resumed": resume}
             if start is not None:
                 timing.update({"from": start["from"], "start": start["note"]})
@@ -680,6 +761,9 @@ def run_local(camp: Campaign, jobs: int, launcher: str = "auto", lmp: str | None
     states = {p.ident: status(p) for p in points}
     todo = [p for p in points if states[p.ident] != "done"]
     done = [p for p in points if states[p.ident] == "done"]
+    for p in done:
+        if p.continuation:
+            archive_final_state(p.run_dir)    # finished before the runner archived
     rows = [table_row(p) for p in done]
     failures: list[str] = []
     bar = None
@@ -812,6 +896,8 @@ def collect(camp: Campaign) -> list[dict]:
     rows, pending = [], []
     for p in camp.points:
         if status(p) == "done":
+            if p.continuation:
+                archive_final_state(p.run_dir)
             rows.append(table_row(p))
         else:
             pending.append(p.ident)
