@@ -1,7 +1,9 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """The comparison logic of ``cohesive figures`` on a synthetic table: rows
 made from a known law must give back its parameters (mu*_min, b, nu_max, a,
-alpha) and the verdicts the stated criteria imply, both ways."""
+alpha) and the verdicts the stated criteria imply, both ways; and the figures
+and comparisons of the committed reduced campaign redrawn from its committed
+files alone."""
 
 from __future__ import annotations
 
@@ -75,3 +77,40 @@ def test_split_rows_by_deck_and_friction():
     assert len(groups["shear"]) == len(ETAS) * len(IS)
     assert len(groups["frictionless"]) == 1 and len(groups["walls"]) == 1
     assert len(groups["chute"]) == 1
+
+
+def test_figures_from_the_committed_results(tmp_path):
+    """``cohesive figures`` from the committed files of results/reduced/ alone
+    (a fresh clone: no dumps, no earlier figures/): every figure is drawn,
+    Figs. 4 and 10 from the profiles and local law in rheology.json and
+    analysis.json, and the comparisons are those committed with it."""
+    import json
+    import shutil
+    import subprocess
+
+    repo = Path(__file__).resolve().parent.parent
+    listed = subprocess.run(["git", "ls-files", "results/reduced"], cwd=repo,
+                            capture_output=True, text=True)
+    if listed.returncode != 0 or not listed.stdout.strip():
+        pytest.skip("not a git checkout of the repository")
+    for name in listed.stdout.split():
+        if "/figures/" in name:
+            continue
+        dst = tmp_path / name
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(repo / name, dst)
+    assert not list((tmp_path / "results").rglob("dump.*"))
+    res = reproduce.reproduce(repo / "inputs" / "campaigns" / "reduced.toml",
+                              results=tmp_path / "results")
+    figures = tmp_path / "results" / "reduced" / "figures"
+    assert "fig4_walls_profiles.png" in res["figures"]
+    assert "fig10_chute_vs_shear.png" in res["figures"]
+    for name in res["figures"]:
+        assert (figures / name).stat().st_size > 10_000, name
+    committed = json.loads((repo / "results/reduced/figures/reproduction.json").read_text())
+    assert [(c["quantity"], c["ours"], c["verdict"]) for c in res["checks"]] == \
+        [(c["quantity"], c["ours"], c["verdict"]) for c in committed["checks"]]
+    for side in ("walls", "no wall"):
+        assert res["fig4"][side] == pytest.approx(committed["fig4"][side], rel=1e-12)
+    assert res["chute_vs_shear"]["mean_relative_deviation"] == \
+        pytest.approx(committed["chute_vs_shear"]["mean_relative_deviation"], rel=1e-12)

@@ -51,6 +51,10 @@ def analyze_run(run_dir: str | Path, figures: bool = True, progress: bool = True
         data = res.summary()
         result.update({k: data[k] for k in ("plug_thickness", "surface", "nu_bulk",
                                             "tau_over_syy", "tau_over_P", "tan_theta")})
+        # what the figures need (Figs. 8-10), so that cohesive figures draws
+        # them from the committed analysis.json, without the dumps
+        result["local_law"] = {k: v.tolist() for k, v in chute.local_law(res).items()}
+        result["profiles"] = chute.figure_profiles(res)
         result["seconds"]["chute"] = time.perf_counter() - t0
     else:
         from . import microstructure, network, pictures, rheology

@@ -178,6 +178,22 @@ def local_law(result: ChuteResult, min_inertial: float = 1e-4) -> dict[str, np.n
             "mu_measured": p.tau_total[keep] / P[keep], "nu": p.nu[keep]}
 
 
+def figure_profiles(result: ChuteResult) -> dict:
+    """The depth profiles of Figs. 8-9 (y, nu, v_x, shear rate, I, the measured
+    normal stress on horizontal planes and shear stress, their hydrostatic
+    values), as lists (NaN as None), with the surface and plug."""
+    p = result.profiles
+
+    def clean(a) -> list:
+        return [None if not np.isfinite(v) else float(v) for v in np.asarray(a, float)]
+
+    return {"y": clean(p.y), "nu": clean(p.nu), "vx": clean(p.vx), "gdot": clean(p.gdot),
+            "I": clean(result.inertial), "eta": clean(result.eta),
+            "syy": clean(p.syy + p.kyy), "tau": clean(p.tau_total), "P_h": clean(result.P_h),
+            "tau_h": clean(result.tau_h), "surface": result.surface,
+            "plug_thickness": result.plug_thickness, "bulk": [bool(b) for b in result.bulk]}
+
+
 def analyze_run(run_dir: str | Path, dy: float = 1.0, plugrate: float | None = None,
                 start: int = 0, progress: bool = False) -> ChuteResult:
     """Profiles and chute analysis of a chute run directory (summary.json,

@@ -382,13 +382,32 @@ def fig15(shear: list[dict], frictionless: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
+def shear_run_profiles(run_dir: Path):
+    """The layer profiles of a shear run (y, gdot, P, tau, nu): those its
+    analysis wrote into rheology.json (results/ alone), else from its dumps."""
+    from types import SimpleNamespace
+    rheo = run_dir / "rheology.json"
+    if rheo.is_file():
+        prof = json.loads(rheo.read_text()).get("profiles")
+        if prof:
+            return SimpleNamespace(**{k: np.asarray(prof[k], float)
+                                      for k in ("y", "gdot", "P", "tau", "nu")})
+    return rheology.shear_profiles(run_dir)
+
+
+def _profiles_at_hand(run_dir: Path) -> bool:
+    rheo = run_dir / "rheology.json"
+    return ((rheo.is_file() and bool(json.loads(rheo.read_text()).get("profiles")))
+            or _have_dumps(run_dir))
+
+
 def fig4(walls_dir: Path, biperiodic_dir: Path, path: Path) -> dict:
     """Profiles between walls and without walls (P = 1, gdot = 0.1, Nc = 0)."""
     plt = _plt()
     fig, ax = plt.subplots(1, 4, figsize=(12, 3.8))
     out = {}
     for run, style, label in ((walls_dir, "k.:", "walls"), (biperiodic_dir, "r.-", "no wall")):
-        prof = rheology.shear_profiles(run)
+        prof = shear_run_profiles(run)
         # between walls, the two layers at each wall hold wall grains (their
         # mutual overlaps make a meaningless stress): the flowing layer only
         sel = slice(2, -2) if label == "walls" else slice(None)
@@ -416,15 +435,30 @@ def _have_dumps(*run_dirs: Path) -> bool:
     return all((d / "dump.atoms.lammpstrj").is_file() for d in run_dirs)
 
 
+def chute_local_law(run_dir: Path) -> dict:
+    """The local-law points of a chute run (Fig. 10): from its analysis.json
+    (results/ alone), else from its dumps."""
+    from . import chute
+    ana = run_dir / "analysis.json"
+    if ana.is_file():
+        law = json.loads(ana.read_text()).get("local_law")
+        if law is not None:
+            return {k: np.asarray(v, float) for k, v in law.items()}
+    return chute.local_law(chute.analyze_run(run_dir, progress=False))
+
+
+def _chute_drawable(run_dir: Path) -> bool:
+    ana = run_dir / "analysis.json"
+    return ((ana.is_file() and "local_law" in json.loads(ana.read_text()))
+            or _have_dumps(run_dir))
+
+
 def chute_comparison(camp, groups: dict, shear: list[dict], out: Path) -> dict | None:
     from . import chute
     rows = groups.get("chute", [])
     if not rows:
         return None
-    points = []
-    for r in rows:
-        run_dir = camp.results / r["run_dir"]
-        points.append(chute.local_law(chute.analyze_run(run_dir, progress=False)))
+    points = [chute_local_law(camp.results / r["run_dir"]) for r in rows]
     law = chute.plane_shear_law([{"eta": _f(r, "eta"), "I": _f(r, "I"), "mu_star": _f(r, "mu_star")}
                                  for r in shear])
     chute.plot_fig10(points, law, out / "fig10_chute_vs_shear.png")
@@ -474,16 +508,17 @@ def reproduce(campaign: str | Path, results: str | Path | None = None,
     if groups.get("frictionless"):
         fig15(shear, groups["frictionless"], out / "fig15_frictionless.png")
         figures.append("fig15_frictionless.png")
-    # fig. 4 and 10 read profiles from the atom dumps, which are not
-    # committed: without them, their numbers (and PNGs) of the last drawing
-    # that had them are kept, from figures/reproduction.json
+    # fig. 4 and 10 read the profiles of the committed rheology.json and
+    # analysis.json, else the atom dumps (not committed); a chute analysed
+    # before analysis.json had its local law and without dumps keeps the
+    # numbers (and PNG) of the last drawing, from figures/reproduction.json
     previous = out / "reproduction.json"
     previous = json.loads(previous.read_text()) if previous.is_file() else {}
     result_fig4 = None
     if groups.get("walls"):
         w = groups["walls"][0]
         b = _at(shear, _f(w, "eta"), _f(w, "I"))
-        if b and _have_dumps(camp.results / w["run_dir"], camp.results / b[0]["run_dir"]):
+        if b and all(_profiles_at_hand(camp.results / r["run_dir"]) for r in (w, b[0])):
             result_fig4 = fig4(camp.results / w["run_dir"], camp.results / b[0]["run_dir"],
                                out / "fig4_walls_profiles.png")
             figures.append("fig4_walls_profiles.png")
@@ -491,7 +526,7 @@ def reproduce(campaign: str | Path, results: str | Path | None = None,
             result_fig4 = previous["fig4"]
             figures.append("fig4_walls_profiles.png")
             print("cohesive figures: fig. 4 kept from the last drawing (no atom dumps in results/)")
-    if _have_dumps(*(camp.results / r["run_dir"] for r in groups.get("chute", []))):
+    if all(_chute_drawable(camp.results / r["run_dir"]) for r in groups.get("chute", [])):
         chute_cmp = chute_comparison(camp, groups, shear, out)
     else:
         chute_cmp = previous.get("chute_vs_shear")
