@@ -114,3 +114,19 @@ def test_figures_from_the_committed_results(tmp_path):
         assert res["fig4"][side] == pytest.approx(committed["fig4"][side], rel=1e-12)
     assert res["chute_vs_shear"]["mean_relative_deviation"] == \
         pytest.approx(committed["chute_vs_shear"]["mean_relative_deviation"], rel=1e-12)
+
+
+def test_split_rows_by_the_campaigns_figures_table():
+    """[figures] picks the rows of each kind by sweep: a stiffness study, LAMMPS's
+    own route or bands at another n (decks shear/chute, mu = 0.4) are not
+    plane-shear or chute rows of the figures."""
+    rows = table() + [dict(table()[0], sweep="lammps_route", route="lammps"),
+                      dict(table()[1], sweep="bands", n=3200),
+                      {"sweep": "chute_stiffness", "deck": "chute", "key": "a", "Bog": 0},
+                      {"sweep": "chute", "deck": "chute", "key": "b", "Bog": 100}]
+    groups = reproduce.split_rows(rows, {"shear": ["grid"], "chute": ["chute"]})
+    assert len(groups["shear"]) == len(ETAS) * len(IS)
+    assert [r["key"] for r in groups["chute"]] == ["b"]
+    assert {r["sweep"] for r in groups["other"]} == {"lammps_route", "bands", "chute_stiffness"}
+    # without the table: by deck and friction, as before
+    assert len(reproduce.split_rows(rows)["shear"]) == len(ETAS) * len(IS) + 2

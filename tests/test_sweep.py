@@ -282,6 +282,10 @@ BAD_CAMPAIGNS = [
      "chain = ['h0']: one or two grid variables, the first the chains run along"),
     ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\nchain = ["eta"]\n'
      'grid = { eta = [0, 1] }\n', "chain = ['eta'] needs continuation = true"),
+    ('name = "x"\n[figures]\nshear = ["b"]\n[[sweep]]\nname = "a"\ndeck = "shear"\n',
+     "[figures] shear = ['b']: a list of this campaign's sweeps (a)"),
+    ('name = "x"\n[figures]\nbands = ["a"]\n[[sweep]]\nname = "a"\ndeck = "shear"\n',
+     "[figures] bands: accepted roles shear, frictionless, walls, chute"),
 ]
 
 

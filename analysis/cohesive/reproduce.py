@@ -38,9 +38,18 @@ def _f(row: dict, key: str) -> float:
     return float(v) if v is not None and v != "" else float("nan")
 
 
-def split_rows(rows: list[dict]) -> dict[str, list[dict]]:
-    """Rows by kind: shear (mu = 0.4), frictionless (mu = 0), other (other mu), walls, chute."""
+def split_rows(rows: list[dict], roles: dict | None = None) -> dict[str, list[dict]]:
+    """Rows by kind: shear (mu = 0.4), frictionless (mu = 0), other (other mu), walls, chute.
+
+    ``roles`` (a campaign's ``[figures]``: kind -> sweep names) picks the rows
+    of each kind by their sweep instead; rows of other sweeps go to "other"
+    (e.g. a stiffness study, shear bands at other n, LAMMPS's own route)."""
     groups: dict[str, list[dict]] = {"shear": [], "frictionless": [], "walls": [], "chute": []}
+    if roles:
+        kind_of = {name: kind for kind, names in roles.items() for name in names}
+        for r in rows:
+            groups.setdefault(kind_of.get(r["sweep"], "other"), []).append(r)
+        return groups
     for r in rows:
         kind = r["deck"]
         if kind == "shear":
@@ -480,7 +489,7 @@ def reproduce(campaign: str | Path, results: str | Path | None = None,
     if not table.is_file():
         raise CampaignError(f"{table}: not found; run `cohesive sweep {campaign}` first")
     rows = json.loads(table.read_text())
-    groups = split_rows(rows)
+    groups = split_rows(rows, camp.figures)
     shear = groups["shear"]
     if not shear:
         raise CampaignError(f"{table}: no plane-shear rows (deck shear, mu = {MU_DEFAULT})")

@@ -139,6 +139,9 @@ class Campaign:
     results: Path
     points: list[Point] = field(default_factory=list)
     slurm: dict = field(default_factory=dict)
+    #: [figures]: which sweeps are the plane shear, frictionless, walls and
+    #: chute rows of ``cohesive figures`` (empty: told apart by deck and mu)
+    figures: dict = field(default_factory=dict)
 
     @property
     def root(self) -> Path:
@@ -298,7 +301,23 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
             for p, pred in zip(points, plan_chains(points, order)):
                 p.predecessor = pred
         camp.points += points
+    figures = spec.get("figures", {})
+    if not isinstance(figures, dict):
+        raise CampaignError(f"{path}: [figures] must be a table of lists of sweep names")
+    for role, names in figures.items():
+        if role not in FIGURE_ROLES:
+            raise CampaignError(f"{path}: [figures] {role}: accepted roles "
+                                + ", ".join(FIGURE_ROLES))
+        if (not isinstance(names, list)
+                or not all(isinstance(n, str) and n in seen for n in names)):
+            raise CampaignError(f"{path}: [figures] {role} = {names!r}: a list of this "
+                                f"campaign's sweeps ({', '.join(sorted(seen))})")
+    camp.figures = {role: list(names) for role, names in figures.items()}
     return camp
+
+
+#: the kinds of rows ``cohesive figures`` draws (``[figures]`` of a campaign)
+FIGURE_ROLES = ("shear", "frictionless", "walls", "chute")
 
 
 #: seed distance between replicas: the decks draw seed + k and seed + 100 + k
