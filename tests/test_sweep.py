@@ -282,6 +282,9 @@ BAD_CAMPAIGNS = [
      "chain = ['h0']: one or two grid variables, the first the chains run along"),
     ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\nchain = ["eta"]\n'
      'grid = { eta = [0, 1] }\n', "chain = ['eta'] needs continuation = true"),
+    ('name = "x"\ncontinuation = true\n[[sweep]]\nname = "a"\ndeck = "shear"\n'
+     'after = "b/eta0"\ngrid = { eta = [0, 1] }\n',
+     "after = 'b/eta0': the point (SWEEP/KEY) of an earlier sweep"),
     ('name = "x"\n[figures]\nshear = ["b"]\n[[sweep]]\nname = "a"\ndeck = "shear"\n',
      "[figures] shear = ['b']: a list of this campaign's sweeps (a)"),
     ('name = "x"\n[figures]\nbands = ["a"]\n[[sweep]]\nname = "a"\ndeck = "shear"\n',
@@ -374,12 +377,18 @@ def test_campaign_files_of_the_repository(tmp_path):
     stiff = {p.key: (p.predecessor or "").split("/")[-1] for p in full.points
              if p.sweep == "chute_stiffness"}
     assert stiff == {"Bog0_h00.0001": "", "Bog0_h01e-05": "Bog0_h00.0001",
-                     "Bog0_h01e-06": "Bog0_h01e-05", "Bog100_h00.0001": "Bog0_h00.0001",
-                     "Bog100_h01e-05": "Bog100_h00.0001", "Bog100_h01e-06": "Bog100_h01e-05"}
+                     "Bog100_h00.0001": "Bog0_h00.0001", "Bog100_h01e-05": "Bog100_h00.0001"}
+    # the stiffest point, a sweep of its own on 2 ranks, continues the chain
+    (stiffest,) = [p for p in full.points if p.sweep == "chute_stiffness_1e-6"]
+    assert stiffest.predecessor == "chute_stiffness/Bog100_h01e-05" and stiffest.np == 2
+    # the sweeps ask for different numbers of ranks: submitted one by one (--sweep)
+    with pytest.raises(sweep.CampaignError, match="ask for different"):
+        sweep.write_slurm(full)
+    full.every_point, full.points = full.points, grid
     script = sweep.write_slurm(full)
     assert subprocess.run(["bash", "-n", str(script)]).returncode == 0
     # continued points go in waves (each after the one before): 12 eta + 6 I - 1
-    assert f"the {len(full.points)} points not done" in script.read_text()
+    assert f"the {len(grid)} points not done" in script.read_text()
     assert "in 17 waves" in script.read_text()
 
 
@@ -439,6 +448,11 @@ def test_chain_order(tmp_path):
                       'grid = {{ h0 = [1e-4, 1e-5, 1e-6], eta = [70, 0] }}\n')
     pts = _points(text, tmp_path)
     pred = {k[2:]: (v.predecessor or "")[2:] for k, v in pts.items() if k.startswith("k/")}
+    # after = SWEEP/KEY: a sweep's first point continues a point of an earlier sweep
+    later = _points(text + ('[[sweep]]\nname = "z"\ndeck = "shear"\nafter = "k/h01e-06_eta0"\n'
+                            'grid = {{ eta = [5, 6] }}\n'), tmp_path)
+    assert later["z/eta5"].predecessor == "k/h01e-06_eta0"
+    assert later["z/eta6"].predecessor == "z/eta5"
     assert pred == {"h00.0001_eta70": "", "h01e-05_eta70": "h00.0001_eta70",
                     "h01e-06_eta70": "h01e-05_eta70", "h00.0001_eta0": "h00.0001_eta70",
                     "h01e-05_eta0": "h00.0001_eta0", "h01e-06_eta0": "h01e-05_eta0"}

@@ -142,6 +142,15 @@ class Campaign:
     #: [figures]: which sweeps are the plane shear, frictionless, walls and
     #: chute rows of ``cohesive figures`` (empty: told apart by deck and mu)
     figures: dict = field(default_factory=dict)
+    #: every point of the campaign file, when ``points`` holds a selection
+    #: (--sweep): predecessors in other sweeps are looked up here
+    every_point: list = field(default_factory=list)
+
+    def find(self, ident: str) -> "Point | None":
+        for p in self.every_point or self.points:
+            if p.ident == ident:
+                return p
+        return None
 
     @property
     def root(self) -> Path:
@@ -252,6 +261,14 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
         if chain and not continuation:
             raise CampaignError(f"{where} ({sname}): chain = {chain!r} needs continuation = true")
         order = {v: [_number(x) for x in grid[v]] for v in chain}
+        after = sw.get("after")
+        if after is not None:
+            known = {q.ident for q in camp.points}
+            if not continuation:
+                raise CampaignError(f"{where} ({sname}): after = {after!r} needs continuation = true")
+            if not isinstance(after, str) or after not in known:
+                raise CampaignError(f"{where} ({sname}): after = {after!r}: the point (SWEEP/KEY) "
+                                    "of an earlier sweep that this sweep's first points continue")
         checkpoint = sw.get("checkpoint", 2.0 if deck in CHECKPOINTING else 0.0)
         if isinstance(checkpoint, bool) or not isinstance(checkpoint, (int, float)):
             raise CampaignError(f"{where} ({sname}): checkpoint = {checkpoint!r}: the strain "
@@ -299,7 +316,7 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
                                     replica=r, replicas=replicas, chain=tuple(chain)))
         if continuation:
             for p, pred in zip(points, plan_chains(points, order)):
-                p.predecessor = pred
+                p.predecessor = pred if pred is not None else after
         camp.points += points
     figures = spec.get("figures", {})
     if not isinstance(figures, dict):
@@ -488,14 +505,14 @@ def finished(camp: Campaign, ident: str) -> bool:
     """Whether the point `ident` of the campaign has a finished run (its
     summary.json, params of the campaign) with a final state to continue from
     (final.restart, or final.restart.gz)."""
-    match = [p for p in camp.points if p.ident == ident]
-    if not match:
+    point = camp.find(ident)
+    if point is None:
         return False
     try:
-        st = status(match[0])
+        st = status(point)
     except CampaignError:
         return False
-    run_dir = match[0].run_dir
+    run_dir = point.run_dir
     return st in ("done", "analyze") and ((run_dir / "final.restart").is_file()
                                           or (run_dir / FINAL_ARCHIVE).is_file())
 
@@ -511,7 +528,7 @@ def plan_start(camp: Campaign, point: Point) -> dict | None:
         return {"from": None, "planned": None, "note": "random gas (the first point of its chain)"}
     if finished(camp, pred):
         return {"from": pred, "planned": pred, "note": f"from {pred}"}
-    match = [p for p in camp.points if p.ident == pred]
+    match = [p for p in [camp.find(pred)] if p is not None]
     if match and (match[0].run_dir / "FAILED").is_file():
         why = "failed"
     elif match and (match[0].run_dir / "summary.json").is_file():
@@ -1323,7 +1340,8 @@ def register_cli(subparsers) -> None:
                       help="only gather the done points into table.csv / table.json")
     mode.add_argument("--point", metavar="SWEEP/KEY", help="run one point (a Slurm task)")
     mode.add_argument("--list", action="store_true", help="list the points and their status")
-    p.add_argument("--sweep", default=None, help="only this sweep of the campaign")
+    p.add_argument("--sweep", default=None,
+                   help="only this sweep of the campaign (or several: NAME,NAME)")
     p.add_argument("--launcher", default="auto", choices=("auto", "none", "mpirun", "srun"),
                    help="MPI launcher of lmp (auto: mpirun when np > 1)")
     p.set_defaults(func=_cmd_sweep)
@@ -1362,9 +1380,12 @@ def _cmd_sweep(args) -> int:
         camp = load_campaign(args.campaign, args.results, args.inputs)
         if args.sweep is not None:
             names = sorted({p.sweep for p in camp.points})
-            if args.sweep not in names:
-                raise CampaignError(f"--sweep {args.sweep}: the campaign has " + ", ".join(names))
-            camp.points = [p for p in camp.points if p.sweep == args.sweep]
+            wanted = args.sweep.split(",")
+            for name in wanted:
+                if name not in names:
+                    raise CampaignError(f"--sweep {name}: the campaign has " + ", ".join(names))
+            camp.every_point = list(camp.points)
+            camp.points = [p for p in camp.points if p.sweep in wanted]
         if args.jobs < 1:
             raise CampaignError(f"--jobs {args.jobs}: need at least 1")
         if args.list:

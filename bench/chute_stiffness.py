@@ -1,0 +1,154 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""The chute's stiffness study (issue 16, item 2): what h0 the chute's
+observables need.
+
+Reads the finished points of the ``chute_stiffness`` sweep of
+``inputs/campaigns/full.toml`` (theta = 25 degrees, Bo_g = 0 and 100, h0 =
+1e-4, 1e-5, 1e-6, each stiffer point continued from the softer one) and
+gives, per point: the outcome and the length of its transient, the flow rate
+Q, nu_bulk and H with their errors (fix flow/control), the plug thickness
+(the deck's and the analysis' definition), the Fig. 10 deviation of the
+chute's sheared bulk layers from the plane-shear law mu*(I, eta) of a
+campaign table, and the cost (lmp seconds, steps).  Then, per Bo_g, each
+observable's change from one stiffness to the next against its error.
+
+    .venv/bin/python -m bench.chute_stiffness [--results results/full]
+        [--shear-table results/reduced/table.json] [--out results/full/chute_stiffness]
+
+Writes stiffness.json and stiffness.png into --out, prints a Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "analysis"))
+
+from cohesive import chute, reproduce  # noqa: E402
+
+SWEEP = "chute_stiffness"
+
+
+def shear_law(table: Path) -> dict:
+    """The plane-shear law mu*(I) = mu_min + b I per eta of a campaign's
+    table (plane-shear rows: deck shear, mu = 0.4, the paper's n)."""
+    rows = json.loads(table.read_text())
+    shear = reproduce.split_rows(rows)["shear"]
+    return chute.plane_shear_law([{"eta": r["eta"], "I": r["I"], "mu_star": r["mu_star"]}
+                                  for r in shear])
+
+
+def point(run_dir: Path, law: dict) -> dict:
+    summary = json.loads((run_dir / "summary.json").read_text())
+    ana = json.loads((run_dir / "analysis.json").read_text())
+    timing = json.loads((run_dir / "timing.json").read_text())
+    fig10 = chute.compare_fig10([reproduce.chute_local_law(run_dir)], law)
+    row = {"key": run_dir.name, "Bog": summary["Bog"], "h0": summary["h0"],
+           "state": summary["state"], "transient": summary["time_to_decision"],
+           "plug_deck": summary.get("plug_thickness"), "plug": ana["plug_thickness"],
+           "fig10_mean_relative_deviation": fig10["mean_relative_deviation"],
+           "fig10_layers": fig10["compared"], "lmp_seconds": timing["lmp_seconds"],
+           "steps": summary["steps"], "from": timing.get("from")}
+    for k in ("flow_rate", "nu_bulk", "H", "I_bagnold", "mean_velocity"):
+        row[k] = summary.get(k)
+        row[k + "_err"] = summary.get(k + "_err")
+    return row
+
+
+def changes(rows: list[dict]) -> list[dict]:
+    """Per Bo_g, each observable from one stiffness to the next stiffer: the
+    difference over its combined error (Q, nu_bulk, H) or the difference
+    (plug, in d; Fig. 10 deviation)."""
+    out = []
+    for bog in sorted({r["Bog"] for r in rows}):
+        chain = sorted((r for r in rows if r["Bog"] == bog), key=lambda r: -r["h0"])
+        for a, b in zip(chain, chain[1:]):
+            c = {"Bog": bog, "h0": f"{a['h0']:g} -> {b['h0']:g}",
+                 "plug_change": b["plug"] - a["plug"]}
+            for k in ("flow_rate", "nu_bulk", "H"):
+                err = math.hypot(a[k + "_err"] or 0.0, b[k + "_err"] or 0.0)
+                c[k + "_relative_change"] = (b[k] - a[k]) / a[k]
+                c[k + "_sigmas"] = (b[k] - a[k]) / err if err > 0 else None
+            da, db = a["fig10_mean_relative_deviation"], b["fig10_mean_relative_deviation"]
+            c["fig10_change"] = None if da is None or db is None else db - da
+            out.append(c)
+    return out
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(1, 4, figsize=(14, 3.6))
+    for bog, style in zip(sorted({r["Bog"] for r in rows}), ("ko-", "rs-", "b^-")):
+        rr = sorted((r for r in rows if r["Bog"] == bog), key=lambda r: r["h0"])
+        h0 = [r["h0"] for r in rr]
+        ax[0].plot(h0, [r["plug"] for r in rr], style, label=f"Bo$_g$ = {bog:g}")
+        ax[1].errorbar(h0, [r["nu_bulk"] for r in rr], [r["nu_bulk_err"] for r in rr],
+                       fmt=style, capsize=3)
+        ax[2].errorbar(h0, [r["flow_rate"] for r in rr], [r["flow_rate_err"] for r in rr],
+                       fmt=style, capsize=3)
+        ax[3].plot(h0, [100 * (r["fig10_mean_relative_deviation"] or math.nan) for r in rr],
+                   style)
+    for a, label in zip(ax, ("plug thickness / d", r"$\nu_{bulk}$",
+                             r"Q / $d\sqrt{gd}$", "Fig. 10 deviation / %")):
+        a.set_xscale("log")
+        a.set_xlabel("$h_0$")
+        a.set_ylabel(label)
+    ax[0].axhline(10, color="0.6", lw=0.8, ls=":")
+    ax[0].legend(fontsize=8)
+    fig.suptitle(r"chute, $\theta$ = 25$^\circ$: the observables against the stiffness")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def markdown(rows: list[dict]) -> str:
+    lines = ["| Bo_g | h0 | state | transient | Q | nu_bulk | H | plug (d) | Fig. 10 dev. | lmp s |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in sorted(rows, key=lambda r: (r["Bog"], -r["h0"])):
+        dev = r["fig10_mean_relative_deviation"]
+        lines.append(
+            f"| {r['Bog']:g} | {r['h0']:g} | {r['state']} | {r['transient']:.0f} | "
+            f"{r['flow_rate']:.1f} ± {r['flow_rate_err']:.1f} | "
+            f"{r['nu_bulk']:.4f} ± {r['nu_bulk_err']:.4f} | {r['H']:.2f} ± {r['H_err']:.2f} | "
+            f"{r['plug']:.1f} | {'n/a' if dev is None else f'{100 * dev:+.1f} %'} | "
+            f"{r['lmp_seconds']:.0f} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--results", default=str(ROOT / "results" / "full"))
+    p.add_argument("--shear-table", default=str(ROOT / "results" / "reduced" / "table.json"))
+    p.add_argument("--out", default=None)
+    args = p.parse_args(argv)
+    sweep_dir = Path(args.results) / SWEEP
+    runs = sorted(d for d in sweep_dir.glob("*") if (d / "analysis.json").is_file())
+    if not runs:
+        print(f"no finished points in {sweep_dir}", file=sys.stderr)
+        return 2
+    law = shear_law(Path(args.shear_table))
+    rows = [point(d, law) for d in runs]
+    out = Path(args.out) if args.out else sweep_dir
+    result = {"points": rows, "changes": changes(rows), "shear_table": args.shear_table}
+    (out / "stiffness.json").write_text(json.dumps(result, indent=1) + "\n")
+    plot(rows, out / "stiffness.png")
+    print(markdown(rows))
+    for c in result["changes"]:
+        print(f"Bo_g = {c['Bog']:g}, h0 {c['h0']}: plug {c['plug_change']:+.1f} d, "
+              + ", ".join(f"{k} {100 * c[k + '_relative_change']:+.2f} % "
+                          f"({c[k + '_sigmas']:+.1f} sigma)" for k in ("flow_rate", "nu_bulk", "H"))
+              + (f", Fig. 10 {100 * c['fig10_change']:+.1f} points"
+                 if c["fig10_change"] is not None else ""))
+    print(f"wrote {out / 'stiffness.json'} and {out / 'stiffness.png'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
