@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bench.common import fmt, fmt_pm, md_table, pyplot, savefig, write_json
+
 ROOT = Path(__file__).resolve().parent.parent
 SWEEPS = ("bands", "bands_slow")
 #: a frame's band counts as one (not the noise of a homogeneous profile,
@@ -65,9 +67,7 @@ def run(run_dir: Path) -> dict:
 
 
 def plot(rows: list[dict], path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for r in rows:
         s = r["series"]
@@ -80,21 +80,19 @@ def plot(rows: list[dict], path: Path) -> None:
     ax[1].set_ylabel("band centre / H")
     ax[1].set_xlabel("production strain")
     ax[0].legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    savefig(fig, path)
 
 
 def markdown(rows: list[dict]) -> str:
-    lines = ["| I | eta | n | mu* | nu | excess D | shear fraction | width/H | concentration | "
-             "frames banded | centre spread (d) |", "|---" * 11 + "|"]
-    for r in sorted(rows, key=lambda r: (r["I"], r["eta"], r["n"])):
-        lines.append(
-            f"| {r['I']:g} | {r['eta']:g} | {r['n']} | {r['mu_star']:.3f} ± {r['mu_star_err']:.3f} | "
-            f"{r['nu']:.4f} ± {r['nu_err']:.4f} | {r['excess_D']:.3f} | {r['shear_fraction']:.2f} | "
-            f"{r['width_over_H']:.2f} | {r['concentration']:.2f} | {100 * r['banded_frames']:.0f} % | "
-            f"{r['position_spread']:.1f} |")
-    return "\n".join(lines)
+    header = ["I", "eta", "n", "mu*", "nu", "excess D", "shear fraction", "width/H",
+              "concentration", "frames banded", "centre spread (d)"]
+    body = [[f"{r['I']:g}", f"{r['eta']:g}", r["n"], fmt_pm(r["mu_star"], r["mu_star_err"], ".3f"),
+             fmt_pm(r["nu"], r["nu_err"], ".4f"), fmt(r["excess_D"], ".3f"),
+             fmt(r["shear_fraction"], ".2f"), fmt(r["width_over_H"], ".2f"),
+             fmt(r["concentration"], ".2f"), f"{100 * r['banded_frames']:.0f} %",
+             fmt(r["position_spread"], ".1f")]
+            for r in sorted(rows, key=lambda r: (r["I"], r["eta"], r["n"]))]
+    return md_table(header, body)
 
 
 def main(argv=None) -> int:
@@ -110,8 +108,7 @@ def main(argv=None) -> int:
     rows = [run(d) for d in dirs]
     out = Path(args.out) if args.out else Path(args.results) / "bands"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "bands.json").write_text(json.dumps(
-        [{k: v for k, v in r.items() if k != "series"} for r in rows], indent=1) + "\n")
+    write_json(out / "bands.json", [{k: v for k, v in r.items() if k != "series"} for r in rows])
     plot(rows, out / "bands.png")
     print(markdown(rows))
     print(f"wrote {out / 'bands.json'} and {out / 'bands.png'}")

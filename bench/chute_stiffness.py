@@ -29,6 +29,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "analysis"))
 
+from bench.common import fmt, fmt_pm, md_table, pyplot, savefig, write_json  # noqa: E402
 from cohesive import chute, reproduce  # noqa: E402
 
 SWEEP = "chute_stiffness"
@@ -81,9 +82,7 @@ def changes(rows: list[dict]) -> list[dict]:
 
 
 def plot(rows: list[dict], path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     fig, ax = plt.subplots(1, 4, figsize=(14, 3.6))
     for bog, style in zip(sorted({r["Bog"] for r in rows}), ("ko-", "rs-", "b^-")):
         rr = sorted((r for r in rows if r["Bog"] == bog), key=lambda r: r["h0"])
@@ -103,23 +102,21 @@ def plot(rows: list[dict], path: Path) -> None:
     ax[0].axhline(10, color="0.6", lw=0.8, ls=":")
     ax[0].legend(fontsize=8)
     fig.suptitle(r"chute, $\theta$ = 25$^\circ$: the observables against the stiffness")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    savefig(fig, path)
 
 
 def markdown(rows: list[dict]) -> str:
-    lines = ["| Bo_g | h0 | state | transient | Q | nu_bulk | H | plug (d) | Fig. 10 dev. | lmp s |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    header = ["Bo_g", "h0", "state", "transient", "Q", "nu_bulk", "H", "plug (d)",
+              "Fig. 10 dev.", "lmp s"]
+    body = []
     for r in sorted(rows, key=lambda r: (r["Bog"], -r["h0"])):
         dev = r["fig10_mean_relative_deviation"]
-        lines.append(
-            f"| {r['Bog']:g} | {r['h0']:g} | {r['state']} | {r['transient']:.0f} | "
-            f"{r['flow_rate']:.1f} ± {r['flow_rate_err']:.1f} | "
-            f"{r['nu_bulk']:.4f} ± {r['nu_bulk_err']:.4f} | {r['H']:.2f} ± {r['H_err']:.2f} | "
-            f"{r['plug']:.1f} | {'n/a' if dev is None else f'{100 * dev:+.1f} %'} | "
-            f"{r['lmp_seconds']:.0f} |")
-    return "\n".join(lines)
+        body.append([f"{r['Bog']:g}", f"{r['h0']:g}", r["state"], fmt(r["transient"], ".0f"),
+                     fmt_pm(r["flow_rate"], r["flow_rate_err"], ".1f"),
+                     fmt_pm(r["nu_bulk"], r["nu_bulk_err"], ".4f"), fmt_pm(r["H"], r["H_err"], ".2f"),
+                     fmt(r["plug"], ".1f"), "n/a" if dev is None else f"{100 * dev:+.1f} %",
+                     fmt(r["lmp_seconds"], ".0f")])
+    return md_table(header, body)
 
 
 def main(argv=None) -> int:
@@ -137,7 +134,7 @@ def main(argv=None) -> int:
     rows = [point(d, law) for d in runs]
     out = Path(args.out) if args.out else sweep_dir
     result = {"points": rows, "changes": changes(rows), "shear_table": args.shear_table}
-    (out / "stiffness.json").write_text(json.dumps(result, indent=1) + "\n")
+    write_json(out / "stiffness.json", result)
     plot(rows, out / "stiffness.png")
     print(markdown(rows))
     for c in result["changes"]:
