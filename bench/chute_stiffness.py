@@ -44,6 +44,26 @@ def shear_law(table: Path) -> dict:
                                   for r in shear])
 
 
+def plug_of_local_law(profiles: dict, theta: float, law: dict) -> float | None:
+    """The plug the plane-shear law predicts (section 6.2's argument for
+    ~Bo_g/10): from the surface down to the highest dense layer whose
+    mu*_min(eta(y)) of the law is at most tan theta (that layer can flow at
+    some I > 0; those above cannot), in d."""
+    import numpy as np
+    y = np.asarray(profiles["y"], float)
+    eta = np.array([np.nan if v is None else v for v in profiles["eta"]], float)
+    bulk = np.asarray(profiles["bulk"], bool)
+    if not law or not bulk.any():
+        return None
+    mu_min = chute.predict_plane_shear(law, np.zeros_like(eta), eta)
+    dense = y <= profiles["surface"]
+    can_flow = dense & (mu_min <= np.tan(np.radians(theta)))
+    if not can_flow.any():
+        return float(profiles["surface"])
+    top = np.nonzero(can_flow)[0][-1]
+    return max(float(profiles["surface"] - (y[top] + 0.5)), 0.0)
+
+
 def point(run_dir: Path, law: dict) -> dict:
     summary = json.loads((run_dir / "summary.json").read_text())
     ana = json.loads((run_dir / "analysis.json").read_text())
@@ -52,7 +72,11 @@ def point(run_dir: Path, law: dict) -> dict:
     row = {"key": run_dir.name, "Bog": summary["Bog"], "h0": summary["h0"],
            "state": summary["state"], "transient": summary["time_to_decision"],
            "plug_deck": summary.get("plug_thickness"), "plug": ana["plug_thickness"],
+           "plug_local_law": plug_of_local_law(ana["profiles"], summary["theta"], law),
            "fig10_mean_relative_deviation": fig10["mean_relative_deviation"],
+           "fig10_rms_relative_deviation": fig10["rms_relative_deviation"],
+           "fig10_eta_below_10": fig10["by_eta"]["eta_below_10"]["mean_relative_deviation"],
+           "fig10_eta_10_and_above": fig10["by_eta"]["eta_10_and_above"]["mean_relative_deviation"],
            "fig10_layers": fig10["compared"], "lmp_seconds": timing["lmp_seconds"],
            "steps": summary["steps"], "from": timing.get("from")}
     for k in ("flow_rate", "nu_bulk", "H", "I_bagnold", "mean_velocity"):
@@ -106,15 +130,21 @@ def plot(rows: list[dict], path: Path) -> None:
 
 
 def markdown(rows: list[dict]) -> str:
-    header = ["Bo_g", "h0", "state", "transient", "Q", "nu_bulk", "H", "plug (d)",
-              "Fig. 10 dev.", "lmp s"]
+    header = ["Bo_g", "h0", "state", "transient", "Q", "nu_bulk", "H", "plug (d)", "local law",
+              "Fig. 10 dev.: mean, rms", "η < 10", "η ≥ 10", "lmp s"]
+
+    def pct(x, sign="+"):
+        return "—" if x is None else f"{100 * x:{sign}.1f} %"
+
     body = []
     for r in sorted(rows, key=lambda r: (r["Bog"], -r["h0"])):
-        dev = r["fig10_mean_relative_deviation"]
         body.append([f"{r['Bog']:g}", f"{r['h0']:g}", r["state"], fmt(r["transient"], ".0f"),
                      fmt_pm(r["flow_rate"], r["flow_rate_err"], ".1f"),
                      fmt_pm(r["nu_bulk"], r["nu_bulk_err"], ".4f"), fmt_pm(r["H"], r["H_err"], ".2f"),
-                     fmt(r["plug"], ".1f"), "n/a" if dev is None else f"{100 * dev:+.1f} %",
+                     fmt(r["plug"], ".1f"), fmt(r["plug_local_law"], ".1f"),
+                     f"{pct(r['fig10_mean_relative_deviation'])}, "
+                     f"{pct(r['fig10_rms_relative_deviation'], '')}",
+                     pct(r["fig10_eta_below_10"]), pct(r["fig10_eta_10_and_above"]),
                      fmt(r["lmp_seconds"], ".0f")])
     return md_table(header, body)
 

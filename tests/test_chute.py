@@ -98,6 +98,24 @@ def test_plane_shear_law_interpolation():
     assert np.isnan(pred[1])                                           # outside the sweep
 
 
+def test_fig10_deviation_that_changes_sign_with_eta():
+    """Layers 10 % above the law at eta < 10 and 10 % below it above: the mean
+    cancels, the rms and the split by eta show both."""
+    runs = [{"eta": eta, "I": I, "mu_star": 0.3 + 0.01 * eta + I}
+            for eta in (0.0, 30.0) for I in (0.01, 0.1)]
+    law = chute.plane_shear_law(runs)
+    I = np.array([0.05, 0.05, 0.05, 0.05])
+    eta = np.array([2.0, 5.0, 15.0, 20.0])
+    pred = chute.predict_plane_shear(law, I, eta)
+    mu = pred * np.array([1.1, 1.1, 0.9, 0.9])
+    res = chute.compare_fig10([{"I": I, "eta": eta, "mu_imposed": mu}], law)
+    assert res["compared"] == 4
+    assert res["mean_relative_deviation"] == pytest.approx(0.0, abs=1e-12)
+    assert res["rms_relative_deviation"] == pytest.approx(0.1, rel=1e-9)
+    assert res["by_eta"]["eta_below_10"] == {"layers": 2, "mean_relative_deviation": pytest.approx(0.1)}
+    assert res["by_eta"]["eta_10_and_above"]["mean_relative_deviation"] == pytest.approx(-0.1)
+
+
 # ------------------------------------------------------------ acceptance 1: Bo_g = 0
 
 def test_cohesionless_flow_is_steady_and_hydrostatic(cohesionless):

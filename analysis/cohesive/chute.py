@@ -263,10 +263,19 @@ def compare_fig10(points: list[dict], law: dict) -> dict:
     pred = predict_plane_shear(law, I, eta) if law else np.full_like(I, np.nan)
     ok = np.isfinite(pred)
     dev = mu[ok] - pred[ok]
+    rel = dev / pred[ok]
+    # the mean hides a deviation that changes sign with eta (layers above and
+    # below the law cancel): the rms and the means below and above eta = 10
+    by_eta = {}
+    for name, sel in (("eta_below_10", eta[ok] < 10), ("eta_10_and_above", eta[ok] >= 10)):
+        by_eta[name] = {"layers": int(sel.sum()),
+                        "mean_relative_deviation": float(np.mean(rel[sel])) if sel.any() else None}
     return {"points": int(I.size), "compared": int(ok.sum()),
             "mean_deviation": float(np.mean(dev)) if ok.any() else None,
             "rms_deviation": float(np.sqrt(np.mean(dev ** 2))) if ok.any() else None,
-            "mean_relative_deviation": float(np.mean(dev / pred[ok])) if ok.any() else None}
+            "mean_relative_deviation": float(np.mean(rel)) if ok.any() else None,
+            "rms_relative_deviation": float(np.sqrt(np.mean(rel ** 2))) if ok.any() else None,
+            "by_eta": by_eta}
 
 
 def plot_profiles(result: ChuteResult, path: str | Path) -> None:
