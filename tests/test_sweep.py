@@ -285,6 +285,14 @@ BAD_CAMPAIGNS = [
     ('name = "x"\ncontinuation = true\n[[sweep]]\nname = "a"\ndeck = "shear"\n'
      'after = "b/eta0"\ngrid = { eta = [0, 1] }\n',
      "after = 'b/eta0': the point (SWEEP/KEY) of an earlier sweep"),
+    ('name = "x"\ncontinuation = true\n[[sweep]]\nname = "a"\ndeck = "shear"\n'
+     'grid = { eta = [0, 1] }\n[[sweep]]\nname = "b"\ndeck = "shear"\n'
+     'after = "a/eta{I}"\ngrid = { eta = [0, 1] }\n',
+     "after = 'a/eta{I}': KeyError('I') is not a grid variable of the sweep"),
+    ('name = "x"\ncontinuation = true\n[[sweep]]\nname = "a"\ndeck = "shear"\n'
+     'grid = { eta = [0, 1] }\n[[sweep]]\nname = "b"\ndeck = "shear"\n'
+     'after = "a/eta{eta}"\ngrid = { eta = [0, 2] }\n',
+     "after = 'a/eta{eta}' gives a/eta2 for eta2, not a point of an earlier sweep"),
     ('name = "x"\n[figures]\nshear = ["b"]\n[[sweep]]\nname = "a"\ndeck = "shear"\n',
      "[figures] shear = ['b']: a list of this campaign's sweeps (a)"),
     ('name = "x"\n[figures]\nbands = ["a"]\n[[sweep]]\nname = "a"\ndeck = "shear"\n',
@@ -381,6 +389,13 @@ def test_campaign_files_of_the_repository(tmp_path):
     # the stiffest point, a sweep of its own on 2 ranks, continues the chain
     (stiffest,) = [p for p in full.points if p.sweep == "chute_stiffness_1e-6"]
     assert stiffest.predecessor == "chute_stiffness/Bog100_h01e-05" and stiffest.np == 2
+    # the chute: one chain along Bo_g after the study's Bo_g = 0 flow; each ramp
+    # continues the chute point of its Bo_g
+    chute_pred = {p.ident: p.predecessor for p in full.points if p.sweep in ("chute", "chute_ramps")}
+    assert chute_pred["chute/Bog0"] == "chute_stiffness/Bog0_h00.0001"
+    assert chute_pred["chute/Bog200"] == "chute/Bog150"
+    assert chute_pred["chute_ramps/Bog100_ramp0.02"] == "chute/Bog100"
+    assert len(chute_pred) == 12
     # the sweeps ask for different numbers of ranks: submitted one by one (--sweep)
     with pytest.raises(sweep.CampaignError, match="ask for different"):
         sweep.write_slurm(full)
@@ -453,6 +468,13 @@ def test_chain_order(tmp_path):
                             'grid = {{ eta = [5, 6] }}\n'), tmp_path)
     assert later["z/eta5"].predecessor == "k/h01e-06_eta0"
     assert later["z/eta6"].predecessor == "z/eta5"
+    # a pattern: every point continues its own point of the earlier sweep
+    ramps = _points(text + ('[[sweep]]\nname = "r"\ndeck = "shear"\n'
+                            'after = "k/h01e-05_eta{{eta}}"\n'
+                            'grid = {{ eta = [0, 70], ramp = [-1, 1] }}\n'), tmp_path)
+    assert {k: v.predecessor for k, v in ramps.items() if k.startswith("r/")} == {
+        "r/eta0_ramp-1": "k/h01e-05_eta0", "r/eta0_ramp1": "k/h01e-05_eta0",
+        "r/eta70_ramp-1": "k/h01e-05_eta70", "r/eta70_ramp1": "k/h01e-05_eta70"}
     assert pred == {"h00.0001_eta70": "", "h01e-05_eta70": "h00.0001_eta70",
                     "h01e-06_eta70": "h01e-05_eta70", "h00.0001_eta0": "h00.0001_eta70",
                     "h01e-05_eta0": "h00.0001_eta0", "h01e-06_eta0": "h01e-05_eta0"}

@@ -262,13 +262,14 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
             raise CampaignError(f"{where} ({sname}): chain = {chain!r} needs continuation = true")
         order = {v: [_number(x) for x in grid[v]] for v in chain}
         after = sw.get("after")
+        known = {q.ident for q in camp.points}
         if after is not None:
-            known = {q.ident for q in camp.points}
             if not continuation:
                 raise CampaignError(f"{where} ({sname}): after = {after!r} needs continuation = true")
-            if not isinstance(after, str) or after not in known:
+            if not isinstance(after, str) or ("{" not in after and after not in known):
                 raise CampaignError(f"{where} ({sname}): after = {after!r}: the point (SWEEP/KEY) "
-                                    "of an earlier sweep that this sweep's first points continue")
+                                    "of an earlier sweep that this sweep's first points continue, "
+                                    "or a pattern of it with {VAR} (every point continues its own)")
         checkpoint = sw.get("checkpoint", 2.0 if deck in CHECKPOINTING else 0.0)
         if isinstance(checkpoint, bool) or not isinstance(checkpoint, (int, float)):
             raise CampaignError(f"{where} ({sname}): checkpoint = {checkpoint!r}: the strain "
@@ -314,7 +315,20 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
                                     run_dir=camp.root / sname / key, checkpoint=checkpoint,
                                     np=np_, continuation=continuation, group=group,
                                     replica=r, replicas=replicas, chain=tuple(chain)))
-        if continuation:
+        if continuation and after is not None and "{" in after:
+            # a pattern: every point continues the point it names with its own
+            # grid values (e.g. a slope ramp from the steady flow at its Bo_g)
+            for p in points:
+                try:
+                    pred = after.format(**{k: _number(v) for k, v in p.grid.items()})
+                except (KeyError, IndexError, ValueError) as err:
+                    raise CampaignError(f"{where} ({sname}): after = {after!r}: {err!r} is not "
+                                        f"a grid variable of the sweep") from None
+                if pred not in known:
+                    raise CampaignError(f"{where} ({sname}): after = {after!r} gives {pred} for "
+                                        f"{p.key}, not a point of an earlier sweep")
+                p.predecessor = pred
+        elif continuation:
             for p, pred in zip(points, plan_chains(points, order)):
                 p.predecessor = pred if pred is not None else after
         camp.points += points
