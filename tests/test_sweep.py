@@ -392,7 +392,7 @@ def test_campaign_files_of_the_repository(tmp_path):
     # the chute: one chain along Bo_g after the study's Bo_g = 0 flow; each ramp
     # continues the chute point of its Bo_g
     chute_pred = {p.ident: p.predecessor for p in full.points if p.sweep in ("chute", "chute_ramps")}
-    assert chute_pred["chute/Bog0"] == "chute_stiffness/Bog0_h00.0001"
+    assert chute_pred["chute/Bog0"] == "chute_stiffness/Bog0_h01e-05"
     assert chute_pred["chute/Bog200"] == "chute/Bog150"
     assert chute_pred["chute_ramps/Bog100_ramp0.02"] == "chute/Bog100"
     assert len(chute_pred) == 12
