@@ -78,7 +78,11 @@ def point(run_dir: Path, law: dict) -> dict:
            "fig10_eta_below_10": fig10["by_eta"]["eta_below_10"]["mean_relative_deviation"],
            "fig10_eta_10_and_above": fig10["by_eta"]["eta_10_and_above"]["mean_relative_deviation"],
            "fig10_layers": fig10["compared"], "lmp_seconds": timing["lmp_seconds"],
-           "steps": summary["steps"], "from": timing.get("from")}
+           # the step counter of a continued run goes on from its source's:
+           # this run's own steps are its simulated time over dt
+           "steps": round((summary["time_to_decision"] + summary["time"]) / summary["timestep"]),
+           "from": timing.get("from")}
+    row["steps_per_second"] = row["steps"] / row["lmp_seconds"]
     for k in ("flow_rate", "nu_bulk", "H", "I_bagnold", "mean_velocity"):
         row[k] = summary.get(k)
         row[k + "_err"] = summary.get(k + "_err")
@@ -131,7 +135,7 @@ def plot(rows: list[dict], path: Path) -> None:
 
 def markdown(rows: list[dict]) -> str:
     header = ["Bo_g", "h0", "state", "transient", "Q", "nu_bulk", "H", "plug (d)", "local law",
-              "Fig. 10 dev.: mean, rms", "η < 10", "η ≥ 10", "lmp s"]
+              "Fig. 10 dev.: mean, rms", "η < 10", "η ≥ 10", "lmp s", "steps/s"]
 
     def pct(x, sign="+"):
         return "—" if x is None else f"{100 * x:{sign}.1f} %"
@@ -145,7 +149,7 @@ def markdown(rows: list[dict]) -> str:
                      f"{pct(r['fig10_mean_relative_deviation'])}, "
                      f"{pct(r['fig10_rms_relative_deviation'], '')}",
                      pct(r["fig10_eta_below_10"]), pct(r["fig10_eta_10_and_above"]),
-                     fmt(r["lmp_seconds"], ".0f")])
+                     fmt(r["lmp_seconds"], ".0f"), fmt(r["steps_per_second"], ".0f")])
     return md_table(header, body)
 
 
