@@ -566,6 +566,23 @@ def test_continuation_from_the_committed_archive(chained_grid, tmp_path):
         (root / "I0.2_eta0" / "final.restart").read_bytes()
 
 
+def test_restore_final_state_from_concurrent_successors(tmp_path):
+    """Successors that start at once (--jobs) decompress the same archive
+    together: every one finds final.restart, with the archive's bytes."""
+    import gzip
+    from concurrent.futures import ThreadPoolExecutor
+    data = os.urandom(1 << 20)
+    with gzip.open(tmp_path / sweep.FINAL_ARCHIVE, "wb") as fh:
+        fh.write(data)
+    for _ in range(5):
+        (tmp_path / "final.restart").unlink(missing_ok=True)
+        with ThreadPoolExecutor(8) as pool:
+            ok = list(pool.map(lambda _: sweep.restore_final_state(tmp_path), range(8)))
+        assert ok == [True] * 8
+        assert (tmp_path / "final.restart").read_bytes() == data
+    assert not list(tmp_path.glob("*.tmp"))
+
+
 def _failing_lmp(tmp_path: Path, pattern: str) -> Path:
     """An lmp that fails for the points whose command matches `pattern`."""
     path = tmp_path / "lmp-failing"

@@ -58,6 +58,7 @@ import shlex
 import shutil
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
@@ -508,10 +509,13 @@ def restore_final_state(run_dir: Path) -> bool:
         return True
     if not archive.is_file():
         return False
-    tmp = run_dir / "final.restart.tmp"
-    with gzip.open(archive, "rb") as fin, open(tmp, "wb") as fout:
+    # the successors of a point may start at once (--jobs): each decompresses
+    # into a file of its own and renames it, so the last rename wins with
+    # the same bytes and none finds its file gone
+    fd, tmp = tempfile.mkstemp(prefix="final.restart.", suffix=".tmp", dir=run_dir)
+    with gzip.open(archive, "rb") as fin, os.fdopen(fd, "wb") as fout:
         shutil.copyfileobj(fin, fout)
-    tmp.replace(target)
+    os.replace(tmp, target)
     return True
 
 
