@@ -16,8 +16,6 @@
 #include "fix_shear_dilate.h"
 #include "pair_cohesive.h"
 
-#include <string>
-
 using namespace LAMMPS_NS;
 
 #ifndef COHESIVE_LAMMPS_VERSION
@@ -60,6 +58,11 @@ static Compute *create_compute_contact_local(LAMMPS *lmp, int argc, char **argv)
   return new ComputeContactLocal(lmp, argc, argv);
 }
 
+// the info text of a style: a string literal, so that the pointer LAMMPS keeps
+// stays valid for the life of the library (LAMMPS loads the plugin again after
+// every `clear` and restores the styles from the structs it kept)
+#define COHESIVE_INFO(text) text " (lammps-cohesive " COHESIVE_VERSION ")"
+
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
 {
   struct Entry {
@@ -68,33 +71,31 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
     cohesive_plugin_factory2 *v2;
   };
   static const Entry entries[] = {
-      {"pair", "cohesive", "cohesive disks contact law",
+      {"pair", "cohesive", COHESIVE_INFO("cohesive disks contact law"),
        (cohesive_plugin_factory1 *) &create_pair_cohesive, nullptr},
-      {"fix", "COHESIVE/HISTORY", "contact history of pair cohesive", nullptr,
+      {"fix", "COHESIVE/HISTORY", COHESIVE_INFO("contact history of pair cohesive"), nullptr,
        (cohesive_plugin_factory2 *) &create_fix_cohesive_history},
-      {"fix", "gear/sphere", "Gear order-3 predictor-corrector for disks", nullptr,
+      {"fix", "gear/sphere", COHESIVE_INFO("Gear order-3 predictor-corrector for disks"), nullptr,
        (cohesive_plugin_factory2 *) &create_fix_gear_sphere},
-      {"fix", "shear/dilate", "pressure-controlled plane shear cells", nullptr,
+      {"fix", "shear/dilate", COHESIVE_INFO("pressure-controlled plane shear cells"), nullptr,
        (cohesive_plugin_factory2 *) &create_fix_shear_dilate},
-      {"fix", "flow/control", "run control and statistics of steady flows", nullptr,
-       (cohesive_plugin_factory2 *) &create_fix_flow_control},
-      {"compute", "contact/local", "per-contact forces of pair cohesive", nullptr,
+      {"fix", "flow/control", COHESIVE_INFO("run control and statistics of steady flows"),
+       nullptr, (cohesive_plugin_factory2 *) &create_fix_flow_control},
+      {"compute", "contact/local", COHESIVE_INFO("per-contact forces of pair cohesive"), nullptr,
        (cohesive_plugin_factory2 *) &create_compute_contact_local},
-      {"command", "check_var", "validation of deck variables",
+      {"command", "check_var", COHESIVE_INFO("validation of deck variables"),
        (cohesive_plugin_factory1 *) &create_check_var, nullptr},
   };
-  static std::string infos[sizeof(entries) / sizeof(entries[0])];
 
   auto reg = (cohesive_plugin_regfunc) regfunc;
-  int k = 0;
   for (const auto &entry : entries) {
-    // the registration keeps the struct, not copies of its strings
-    infos[k] = std::string(entry.info) + " (lammps-cohesive " COHESIVE_VERSION ")";
+    // the registration keeps the struct, not copies of its strings: all of
+    // them are literals
     cohesive_plugin_t plugin{};
     plugin.version = COHESIVE_LAMMPS_VERSION;
     plugin.style = entry.style;
     plugin.name = entry.name;
-    plugin.info = infos[k++].c_str();
+    plugin.info = entry.info;
     plugin.author = "lammps-cohesive developers";
     if (entry.v1)
       plugin.creator.v1 = entry.v1;

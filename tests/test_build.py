@@ -76,3 +76,40 @@ run             0
 """, tmp_path)
     assert f"pair style cohesive (lammps-cohesive {_version_of_sources()}): substep no" \
         in run.stdout
+
+
+#: the info text of each style the plugin registers (src/cohesive_plugin.cpp)
+PLUGIN_INFOS = {"cohesive disks contact law", "contact history of pair cohesive",
+                "Gear order-3 predictor-corrector for disks",
+                "pressure-controlled plane shear cells",
+                "run control and statistics of steady flows",
+                "per-contact forces of pair cohesive", "validation of deck variables"}
+
+
+def test_styles_survive_clear(tmp_path):
+    """Every checkpoint of a deck runs `clear`: LAMMPS then loads the plugin
+    again and restores its styles from the structs it kept at the first load.
+    Their texts stay valid across clears (they were freed by the second load:
+    the third clear printed bytes that are not text, and the deck's screen
+    output could not be decoded), and the styles work after them."""
+    two_disks = DECK_2D + """
+region          box block -4 4 -4 4 -0.5 0.5
+create_box      1 box
+create_atoms    1 single -0.6 0 0 units box
+create_atoms    1 single 0.6 0 0 units box
+set             group all diameter 1.0 density/disc 1.0
+pair_style      cohesive
+pair_coeff      * * kn 1e4 kt 5e3 e 0.1 mu 0.4 nc 1
+run             0
+"""
+    run = run_lammps(two_disks + "clear\n" + two_disks + "clear\nclear\n" + two_disks, tmp_path)
+    assert run.stdout.count("pair style cohesive (lammps-cohesive") == 3
+    restored = [line for line in run.stdout.splitlines() if line.startswith("Restoring plugin: ")]
+    if "COHESIVE_LMP" in os.environ:
+        return        # styles compiled in: no plugin to restore
+    assert len(restored) == 3 * len(PLUGIN_INFOS), restored
+    version = _version_of_sources()
+    for line in restored:
+        m = re.fullmatch(r"Restoring plugin: (.+) \(lammps-cohesive (\S+)\) by "
+                         r"lammps-cohesive developers", line)
+        assert m and m.group(1) in PLUGIN_INFOS and m.group(2) == version, line
