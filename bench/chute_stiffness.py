@@ -26,6 +26,8 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "analysis"))
 
@@ -49,7 +51,6 @@ def plug_of_local_law(profiles: dict, theta: float, law: dict) -> float | None:
     ~Bo_g/10): from the surface down to the highest dense layer whose
     mu*_min(eta(y)) of the law is at most tan theta (that layer can flow at
     some I > 0; those above cannot), in d."""
-    import numpy as np
     y = np.asarray(profiles["y"], float)
     eta = np.array([np.nan if v is None else v for v in profiles["eta"]], float)
     bulk = np.asarray(profiles["bulk"], bool)

@@ -291,6 +291,8 @@ DECK_MESSAGES = [
     ("chute.in", "kestop", "abc", "expected a number in (0, 1)"),
     ("chute.in", "maxtransient", "4.5", "expected an integer >= 4"),
     ("chute.in", "seed", "-3", "expected an integer in (0, 899000000]"),
+    ("chute.in", "checkpoint", "-1", "expected a number >= 0"),
+    ("chute.in", "resume", "maybe", "accepted yes, no"),
 ]
 
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import json
 import os
+import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -20,7 +22,7 @@ import pytest
 from conftest import INPUTS, LMP, REPO
 
 sys.path.insert(0, str(REPO / "analysis"))
-from cohesive import chute, profiles  # noqa: E402
+from cohesive import chute, profiles, sweep  # noqa: E402
 
 SMALL = {"n": 300, "L": 20, "h0": 1e-3, "block": 5}
 
@@ -274,3 +276,67 @@ def test_continuation_from_another_chute_run(tmp_path):
     screen = _run_chute_failing(tmp_path / "none", theta=22, **{"from": tmp_path / "nowhere"},
                                 **SMALL)
     assert "final.restart not found" in screen
+
+
+def _same_run(a: dict, b: dict) -> None:
+    """Two summaries of one run: every number to the last bit but the wall times."""
+    wall = {"wall_transient", "wall_production", "wall_scan"}
+    assert {k: v for k, v in a.items() if k not in wall} == \
+        {k: v for k, v in b.items() if k not in wall}
+
+
+def _killed_copy(run: Path, where: Path) -> Path:
+    """The folder a run killed after its last checkpoint would leave: no summary,
+    no final state, the frames past the checkpoint cut as the runner cuts them."""
+    shutil.copytree(run, where)
+    for name in ("summary.json", "final.restart"):
+        (where / name).unlink()
+    step = sweep.checkpoint_step(where)
+    for name in ("dump.atoms.lammpstrj", "dump.contacts", "dump.ramp.lammpstrj"):
+        sweep.truncate_dump(where / name, step)
+    return where
+
+
+def test_checkpointed_chute_resumes_exactly(cohesionless, tmp_path):
+    """-var checkpoint T: the transient and the ramp checkpoint every T of flow
+    time; a run resumed (-var resume yes) from its last checkpoint is the same
+    run to the last bit (summary but the wall times, depth profiles, frames).
+    The runs continue a steady flow (-var from), as the campaign's do, so the
+    flow time counts from the source's end (t0 > 0 in checkpoint.state)."""
+    common = dict(theta=22, Bog=0, time=10, frames=4, checkpoint=10,
+                  **{"from": cohesionless[0]}, **SMALL)
+    # a steady flow: its last checkpoint is in the transient, so a run killed
+    # in the production resumes from there and writes the production anew
+    flow = tmp_path / "flow"
+    a = run_chute(flow, **common)
+    state = (flow / "checkpoint.state").read_text()
+    assert "variable stage string transient" in state, state
+    t0 = float(re.search(r"variable t0 index (\S+)", state).group(1))
+    assert t0 == pytest.approx(cohesionless[1]["steps"] * cohesionless[1]["timestep"], rel=1e-6)
+    assert "checkpoint at step" in (flow / "screen.txt").read_text()
+    killed = _killed_copy(flow, tmp_path / "flow_killed")
+    (killed / "profile.dat").write_text("# stale: the production a killed run began\n")
+    b = run_chute(killed, resume="yes", **common)
+    assert "stage transient" in (killed / "screen.txt").read_text()
+    _same_run(a, b)
+    assert a["state"] == "steady" and a["from"] == str(cohesionless[0])
+    for name in ("profile.dat", "dump.atoms.lammpstrj", "dump.contacts"):
+        assert (flow / name).read_bytes() == (killed / name).read_bytes(), name
+    # a ramp: its last checkpoint is in the scan (with the ramp's start time and
+    # the plug of the production in checkpoint.state); the frames append
+    ramp = tmp_path / "ramp"
+    c = run_chute(ramp, ramp=-0.5, **common)
+    state = (ramp / "checkpoint.state").read_text()
+    assert "variable stage string scan" in state and "variable tramp0 equal " in state, state
+    killed = _killed_copy(ramp, tmp_path / "ramp_killed")
+    assert (killed / "dump.ramp.lammpstrj").stat().st_size < (ramp / "dump.ramp.lammpstrj").stat().st_size
+    d = run_chute(killed, resume="yes", ramp=-0.5, **common)
+    _same_run(c, d)
+    assert c["state"] == "stopped" and float(c["theta_event"]) < 22
+    assert c["plug_thickness"] == a["plug_thickness"]
+    assert (ramp / "dump.ramp.lammpstrj").read_bytes() == (killed / "dump.ramp.lammpstrj").read_bytes()
+
+
+def test_chute_resume_without_checkpoint(tmp_path):
+    screen = _run_chute_failing(tmp_path / "none", resume="yes", **SMALL)
+    assert "ERROR: resume yes: " in screen and "ckpt.restart not found" in screen

@@ -254,8 +254,8 @@ BAD_CAMPAIGNS = [
     ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "foo"\n', "deck = 'foo'; accepted shear"),
     ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\ngrid = { I = 0.1 }\n',
      "grid.I must be a non-empty list"),
-    ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "chute"\ncheckpoint = 2\n',
-     "the chute deck does not checkpoint"),
+    ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "chute"\ncheckpoint = -5\n',
+     "checkpoint = -5.0: the flow time between checkpoints must be >= 0"),
     ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\nvars = { out = "y" }\n',
      "out is set by the runner"),
     ('name = "x"\n[[sweep]]\nname = "a"\ndeck = "shear"\nvars = { I = 0.1 }\n'
@@ -396,6 +396,14 @@ def test_campaign_files_of_the_repository(tmp_path):
     assert chute_pred["chute/Bog200"] == "chute/Bog150"
     assert chute_pred["chute_ramps/Bog100_ramp0.02"] == "chute/Bog100"
     assert len(chute_pred) == 12
+    # the chute sweeps that have not run checkpoint their transient (and ramp)
+    # every 50 sqrt(d/g); the stiffness study ran without (its params.json say 0)
+    ckpt = {p.sweep: p.checkpoint for p in full.points if p.deck == "chute"}
+    assert ckpt == {"chute_stiffness": 0.0, "chute_stiffness_1e-6": 0.0, "chute": 50.0,
+                    "chute_ramps": 50.0}
+    cmd = sweep.point_command(full, next(p for p in full.points if p.ident == "chute/Bog20"),
+                              resume=True, launcher="mpirun")
+    assert cmd[cmd.index("checkpoint") + 1] == "50" and cmd[cmd.index("resume") + 1] == "yes"
     # the sweeps ask for different numbers of ranks: submitted one by one (--sweep)
     with pytest.raises(sweep.CampaignError, match="ask for different"):
         sweep.write_slurm(full)

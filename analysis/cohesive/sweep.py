@@ -11,7 +11,7 @@ A campaign file (TOML) names its sweeps; each sweep is one deck and a grid::
     deck = "shear"                    # shear | walls | chute (inputs/<deck>.in)
     vars = { n = 400, h0 = 1e-5 }     # -var values shared by the points
     grid = { I = [0.01, 0.1], eta = [0, 30], seed = [2026] }
-    checkpoint = 2                    # strain between checkpoints (shear decks)
+    checkpoint = 2                    # strain between checkpoints (shear decks; chute: flow time)
     np = 1                            # MPI ranks per point
     continuation = true               # chains of neighbours (also campaign-wide)
 
@@ -67,8 +67,12 @@ from pathlib import Path
 from .io import write_json
 
 DECKS = {"shear": "shear.in", "walls": "shear_walls.in", "chute": "chute.in"}
-#: decks whose runs checkpoint and resume (the chute deck does not, yet)
-CHECKPOINTING = {"shear", "walls"}
+#: decks whose runs checkpoint and resume, with the default progress between
+#: checkpoints: strain for the shear decks; flow time in sqrt(d/g) for the
+#: chute, whose transient only is checkpointed (inputs/chute.in)
+CHECKPOINTING = {"shear": 2.0, "walls": 2.0, "chute": 50.0}
+#: what a deck's checkpoint interval counts
+CHECKPOINT_UNIT = {"shear": "strain", "walls": "strain", "chute": "flow time"}
 #: summary.json keys copied into the table (when the deck writes them); "strain"
 #: is the production done (it replaces the deck variable strain, an alias of
 #: min_strain, which the summary gives as min_strain)
@@ -271,13 +275,14 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
                 raise CampaignError(f"{where} ({sname}): after = {after!r}: the point (SWEEP/KEY) "
                                     "of an earlier sweep that this sweep's first points continue, "
                                     "or a pattern of it with {VAR} (every point continues its own)")
-        checkpoint = sw.get("checkpoint", 2.0 if deck in CHECKPOINTING else 0.0)
+        checkpoint = sw.get("checkpoint", CHECKPOINTING.get(deck, 0.0))
+        unit = CHECKPOINT_UNIT.get(deck, "progress")
         if isinstance(checkpoint, bool) or not isinstance(checkpoint, (int, float)):
-            raise CampaignError(f"{where} ({sname}): checkpoint = {checkpoint!r}: the strain "
+            raise CampaignError(f"{where} ({sname}): checkpoint = {checkpoint!r}: the {unit} "
                                 "between checkpoints must be a number >= 0 (0: none)")
         checkpoint = float(checkpoint)
         if checkpoint < 0:
-            raise CampaignError(f"{where} ({sname}): checkpoint = {checkpoint}: the strain "
+            raise CampaignError(f"{where} ({sname}): checkpoint = {checkpoint}: the {unit} "
                                 "between checkpoints must be >= 0 (0: none)")
         if checkpoint > 0 and deck not in CHECKPOINTING:
             raise CampaignError(f"{where} ({sname}): checkpoint = {checkpoint}: the {deck} "
@@ -700,7 +705,9 @@ def run_point(camp: Campaign, point: Point, launcher: str = "auto", lmp: str | N
             resume = st == "resumable"
             if resume:
                 step = checkpoint_step(point.run_dir)
-                for dump in ("dump.atoms.lammpstrj", "dump.contacts"):
+                # (the chute's production dumps are written anew from its
+                # transient's checkpoint; its ramp's frames append)
+                for dump in ("dump.atoms.lammpstrj", "dump.contacts", "dump.ramp.lammpstrj"):
                     truncate_dump(point.run_dir / dump, step)
             (point.run_dir / "FAILED").unlink(missing_ok=True)
             if start is not None and start.get("from"):
