@@ -63,8 +63,8 @@ def test_compiled_in_lmp_lists_the_styles():
             assert style in listed, f"{style} not under '{heading}' of {LMP} -h"
 
 
-def test_run_reports_version_and_options(tmp_path):
-    run = run_lammps(DECK_2D + """
+#: two disks in contact under pair cohesive, run 0
+TWO_DISKS = DECK_2D + """
 region          box block -4 4 -4 4 -0.5 0.5
 create_box      1 box
 create_atoms    1 single -0.6 0 0 units box
@@ -73,7 +73,11 @@ set             group all diameter 1.0 density/disc 1.0
 pair_style      cohesive
 pair_coeff      * * kn 1e4 kt 5e3 e 0.1 mu 0.4 nc 1
 run             0
-""", tmp_path)
+"""
+
+
+def test_run_reports_version_and_options(tmp_path):
+    run = run_lammps(TWO_DISKS, tmp_path)
     assert f"pair style cohesive (lammps-cohesive {_version_of_sources()}): substep no" \
         in run.stdout
 
@@ -92,17 +96,7 @@ def test_styles_survive_clear(tmp_path):
     Their texts stay valid across clears (they were freed by the second load:
     the third clear printed bytes that are not text, and the deck's screen
     output could not be decoded), and the styles work after them."""
-    two_disks = DECK_2D + """
-region          box block -4 4 -4 4 -0.5 0.5
-create_box      1 box
-create_atoms    1 single -0.6 0 0 units box
-create_atoms    1 single 0.6 0 0 units box
-set             group all diameter 1.0 density/disc 1.0
-pair_style      cohesive
-pair_coeff      * * kn 1e4 kt 5e3 e 0.1 mu 0.4 nc 1
-run             0
-"""
-    run = run_lammps(two_disks + "clear\n" + two_disks + "clear\nclear\n" + two_disks, tmp_path)
+    run = run_lammps(TWO_DISKS + "clear\n" + TWO_DISKS + "clear\nclear\n" + TWO_DISKS, tmp_path)
     assert run.stdout.count("pair style cohesive (lammps-cohesive") == 3
     restored = [line for line in run.stdout.splitlines() if line.startswith("Restoring plugin: ")]
     if "COHESIVE_LMP" in os.environ:
