@@ -2,7 +2,7 @@
 """The chute's stiffness study (issue 16, item 2): what h0 the chute's
 observables need.
 
-Reads the finished points of the ``chute_stiffness`` sweep of
+Reads the finished points of the ``chute_stiffness`` sweeps of
 ``inputs/campaigns/full.toml`` (theta = 25 degrees, Bo_g = 0 and 100, h0 =
 1e-4, 1e-5, 1e-6, each stiffer point continued from the softer one) and
 gives, per point: the outcome and the length of its transient, the flow rate
@@ -34,7 +34,8 @@ sys.path.insert(0, str(ROOT / "analysis"))
 from bench.common import fmt, fmt_pm, md_table, pyplot, savefig, write_json  # noqa: E402
 from cohesive import chute, reproduce  # noqa: E402
 
-SWEEP = "chute_stiffness"
+#: the study's sweeps in full.toml: h0 = 1e-4 and 1e-5, then 1e-6 on its own
+SWEEPS = ("chute_stiffness", "chute_stiffness_1e-6")
 
 
 def shear_law(table: Path) -> dict:
@@ -160,8 +161,9 @@ def main(argv=None) -> int:
     p.add_argument("--shear-table", default=str(ROOT / "results" / "reduced" / "table.json"))
     p.add_argument("--out", default=None)
     args = p.parse_args(argv)
-    sweep_dir = Path(args.results) / SWEEP
-    runs = sorted(d for d in sweep_dir.glob("*") if (d / "analysis.json").is_file())
+    sweep_dir = Path(args.results) / SWEEPS[0]
+    runs = sorted(d for name in SWEEPS for d in (Path(args.results) / name).glob("*")
+                  if (d / "analysis.json").is_file())
     if not runs:
         print(f"no finished points in {sweep_dir}", file=sys.stderr)
         return 2
