@@ -89,6 +89,37 @@ def test_segment_fractions_and_periodic_fold():
     np.testing.assert_allclose(frac[2], [0.5, 0.0, 0.0, 0.5])  # folds back to the bottom
 
 
+def test_deck_stresses_replace_the_frames_contact_stress(tmp_path):
+    """The deck's profile.dat (fix ave/chunk, running average: one block per
+    averaging block, the last over the whole production) gives the contact
+    stress s = -sum(stress/atom)/(L dy) on the layers it shares with the
+    profiles; layers above its top hold none; other layers: not used."""
+    deck = tmp_path / "profile.dat"
+    head = "# title\n# Timestep Number-of-chunks Total-count\n# Chunk Coord1 Ncount ...\n"
+    block = "{step} 3 30\n" + "".join(
+        f"  {k + 1} {k + 0.5} 10 7 9 1 {-2.0 * (3 - k)} {-4.0 * (3 - k)} {3 - k}\n"
+        for k in range(3))
+    deck.write_text(head + block.format(step=100).replace(" 7 9", " 0 0") + block.format(step=200))
+    last = chute.read_deck_profile(deck)
+    assert last.shape == (3, 9) and last[0, 3] == 7    # the last block
+    n = 4
+    zero = np.zeros(n)
+    prof = profiles.Profiles(y=np.arange(n) + 0.5, dy=1.0, length=5.0, frames=10, nu=zero + 0.7,
+                             vx=zero, gdot=zero, sxx=zero + 9, syy=zero + 9, sxy=zero + 9,
+                             kxx=zero + 0.1, kyy=zero + 0.2, kxy=zero - 0.05, mass=zero + 1,
+                             err={"syy": zero + 1, "nu": zero + 0.01})
+    better = chute.with_deck_stresses(prof, last)
+    np.testing.assert_allclose(better.syy, [2.4, 1.6, 0.8, 0.0])    # 4 (3 - k)/(5 * 1)
+    np.testing.assert_allclose(better.sxx, [1.2, 0.8, 0.4, 0.0])
+    np.testing.assert_allclose(better.tau, [0.6, 0.4, 0.2, 0.0])    # -s_xy = +sum/(L dy)
+    np.testing.assert_allclose(better.kyy, prof.kyy)                 # the kinetic part stays
+    assert "syy" not in better.err and "nu" in better.err            # no frame error for it
+    # layers of another thickness or origin: the frames' stresses stay
+    assert chute.with_deck_stresses(profiles.Profiles(**{**vars(prof), "dy": 0.5}), last) is None
+    assert chute.with_deck_stresses(profiles.Profiles(**{**vars(prof), "y": prof.y + 0.25}),
+                                    last) is None
+
+
 def test_plane_shear_law_interpolation():
     runs = [{"eta": eta, "I": I, "mu_star": 0.25 + 0.01 * eta + (1.0 + 0.1 * eta) * I}
             for eta in (0.0, 10.0, 30.0) for I in (0.01, 0.05, 0.1, 0.2)]
@@ -135,6 +166,14 @@ def test_cohesionless_flow_is_steady_and_hydrostatic(cohesionless):
           f"max |tau/tau_h - 1| = {dev_tau.max():.4f}")
     assert dev_P.max() < 0.05
     assert dev_tau.max() < 0.05
+    # the contact stress is the deck's running average (profile.dat): with
+    # the kinetic part it carries the weight above, the momentum balance of a
+    # steady uniform flow, in the mean over the bulk
+    assert result.stress_source == "profile.dat"
+    print(f"mean s_yy/P_h - 1 = {np.mean(syy / result.P_h[bulk]) - 1:+.4f}, "
+          f"mean tau/tau_h - 1 = {np.mean(tau / result.tau_h[bulk]) - 1:+.4f}")
+    assert abs(np.mean(syy / result.P_h[bulk]) - 1.0) < 0.03
+    assert abs(np.mean(tau / result.tau_h[bulk]) - 1.0) < 0.03
     tan = np.tan(np.radians(22.0))
     mu_yy = tau.sum() / syy.sum()
     mu_P = tau.sum() / p.P_total[bulk].sum()

@@ -23,11 +23,15 @@ layer, nu_bulk the mean nu over its middle half; depth z = y_s - y.
 * local law (section 6.2, Fig. 10): in the sheared bulk each layer gives a
   point mu* = tan theta (imposed), measured tau/P, I(y), eta(y); compared with
   the plane-shear law mu*(I, eta) interpolated from shear runs.
+
+Contact stresses: from the deck's profile.dat when the run has one on the
+same layers (:func:`with_deck_stresses`: a running average over the whole
+production, sampled every 20 steps), else from the frames of the dumps.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -55,6 +59,7 @@ class ChuteResult:
     plug_threshold: float
     surface_velocity: float
     bagnold: dict
+    stress_source: str = "frames"   # or "profile.dat" (with_deck_stresses)
 
     def summary(self) -> dict:
         p = self.profiles
@@ -75,6 +80,7 @@ class ChuteResult:
             "tau_over_P": float(np.sum(tau[b]) / np.sum(P[b])),
             "tan_theta": float(np.tan(np.radians(self.theta))),
             "bagnold": self.bagnold,
+            "stress_source": self.stress_source,
         }
 
 
@@ -194,6 +200,52 @@ def figure_profiles(result: ChuteResult) -> dict:
             "plug_thickness": result.plug_thickness, "bulk": [bool(b) for b in result.bulk]}
 
 
+def read_deck_profile(path: str | Path) -> np.ndarray:
+    """The last block of a chute deck's profile.dat (lib/chute_production.in:
+    fix ave/chunk, the running average over the production): one row per
+    layer with the columns chunk, y, count, area, mass, m v_x and the sums of
+    stress/atom xx, yy, xy over the layer's grains."""
+    lines = [ln for ln in Path(path).read_text().splitlines() if ln and not ln.startswith("#")]
+    last = None
+    k = 0
+    while k < len(lines):
+        rows = int(lines[k].split()[1])
+        last = lines[k + 1:k + 1 + rows]
+        k += 1 + rows
+    if not last:
+        raise ValueError(f"{path}: no block of layers")
+    return np.array([[float(x) for x in ln.split()] for ln in last])
+
+
+def with_deck_stresses(profiles: Profiles, deck: np.ndarray) -> Profiles | None:
+    """The profiles with the contact stress of the deck's running average
+    (``read_deck_profile``) instead of the frames' average; None if the deck's
+    layers are not the profiles' (another dy or origin).
+
+    Why: the dumps hold 100 snapshots of a stiff contact network, whose whole
+    column's contact stress changes from one snapshot to the next.  In the
+    stiffness study (h0 = 1e-5) the frame average of the bulk s_yy was 4-8 %
+    above the weight of the grains above, the deck's average (samples every
+    20 steps) 2-3 % below it, the kinetic part making up the rest.  The
+    deck's stress/atom gives each contact half to each grain (not the frames'
+    split along the branch vector): the same layer means in the bulk; the
+    first layer lacks the half of the contacts with the base grains."""
+    y = profiles.y
+    index = {round(float(yc), 6): k for k, yc in enumerate(deck[:, 1])}
+    rows = [index.get(round(float(yc), 6)) for yc in y]
+    if len(deck) < 2 or not np.isclose(deck[1, 1] - deck[0, 1], profiles.dy) or \
+            rows[0] is None:
+        return None
+    # the layers above the deck's top one hold no grains in a flowing layer
+    found = np.array([r is not None for r in rows])
+    sums = np.zeros((len(y), 3))
+    sums[found] = deck[[r for r in rows if r is not None]][:, 6:9]
+    # stress/atom is minus the per-atom pressure tensor times volume
+    s = -sums / (profiles.length * profiles.dy)
+    err = {k: v for k, v in profiles.err.items() if k not in ("sxx", "syy", "sxy")}
+    return replace(profiles, sxx=s[:, 0], syy=s[:, 1], sxy=s[:, 2], err=err)
+
+
 def analyze_run(run_dir: str | Path, dy: float = 1.0, plugrate: float | None = None,
                 start: int = 0, progress: bool = False) -> ChuteResult:
     """Profiles and chute analysis of a chute run directory (summary.json,
@@ -214,9 +266,16 @@ def analyze_run(run_dir: str | Path, dy: float = 1.0, plugrate: float | None = N
     contact_frames = list(io.iter_contacts(contacts))[start:] if contacts.exists() else None
     ytop = max(float(np.max(f.y[f.types == 1] + f.radius[f.types == 1])) for f in frames)
     prof = layer_profiles(frames, contact_frames, dy=dy, ylo=0.0, yhi=ytop + dy)
+    source = "frames"
+    deck_file = run_dir / summary.get("profile", "profile.dat")
+    if start == 0 and deck_file.is_file():     # the deck averages the whole production
+        better = with_deck_stresses(prof, read_deck_profile(deck_file))
+        if better is not None:
+            prof, source = better, "profile.dat"
     result = analyze_profiles(prof, summary["theta"], summary["Bog"], rho, mean_mass,
                               summary.get("g", 1.0),
                               plugrate if plugrate is not None else summary.get("plugrate", 0.1))
+    result.stress_source = source
     if summary.get("state") == "stopped":    # at rest: all plug, as the deck reports it
         result.plug_thickness = result.surface
     return result
