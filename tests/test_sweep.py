@@ -397,9 +397,9 @@ def test_campaign_files_of_the_repository(tmp_path):
     assert chute_pred["chute_ramps/Bog100_ramp0.02"] == "chute/Bog100"
     assert len(chute_pred) == 12
     # the chute sweeps that have not run checkpoint their transient (and ramp)
-    # every 50 sqrt(d/g); the stiffness study ran without (its params.json say 0)
+    # every 50 sqrt(d/g); the study's first four ran without (params.json: 0)
     ckpt = {p.sweep: p.checkpoint for p in full.points if p.deck == "chute"}
-    assert ckpt == {"chute_stiffness": 0.0, "chute_stiffness_1e-6": 0.0, "chute": 50.0,
+    assert ckpt == {"chute_stiffness": 0.0, "chute_stiffness_1e-6": 50.0, "chute": 50.0,
                     "chute_ramps": 50.0}
     cmd = sweep.point_command(full, next(p for p in full.points if p.ident == "chute/Bog20"),
                               resume=True, launcher="mpirun")
