@@ -130,3 +130,45 @@ def test_split_rows_by_the_campaigns_figures_table():
     assert {r["sweep"] for r in groups["other"]} == {"lammps_route", "bands", "chute_stiffness"}
     # without the table: by deck and friction, as before
     assert len(reproduce.split_rows(rows)["shear"]) == len(ETAS) * len(IS) + 2
+
+
+def _chute_row(bog, nu, plug, theta=25.0, **extra):
+    return {"deck": "chute", "sweep": "chute", "run_dir": f"c/Bog{bog:g}", "Bog": bog,
+            "theta": theta, "ramp": 0.0, "nu_bulk": nu, "nu_bulk_err": 0.001,
+            "plug_thickness": plug, **extra}
+
+
+def test_chute_checks_of_section_6():
+    """Figs. 8-9 and the ramps: nu_bulk falling and the plug thickening with
+    Bo_g (within their resolutions), the hydrostatic balance, Bagnold's
+    constant I without cohesion, theta_stop and theta_acc rising with Bo_g."""
+    rows = [_chute_row(0, 0.759, 1.0), _chute_row(50, 0.741, 3.0), _chute_row(100, 0.7415, 6.0)]
+    figs = {r["run_dir"]: {"syy_over_Ph": 0.997, "tau_over_tauh": 1.004, "I_bulk_mean": 0.18,
+                           "I_bulk_cv": 0.06, "bulk_layers": 26} for r in rows}
+    ramps = [dict(_chute_row(b, 0.7, 1.0), ramp=r, state=s, theta_event=t, sweep="chute_ramps")
+             for b, r, s, t in ((0, -0.02, "stopped", 20.1), (50, -0.02, "stopped", 21.5),
+                                (100, -0.02, "stopped", 23.0), (0, 0.02, "accelerating", 29.0),
+                                (100, 0.02, "accelerating", 28.0))]
+    checks = {c["quantity"].split(" (")[0]: c for c in reproduce.chute_checks(rows, figs, ramps)}
+    assert checks["chute: bulk solid fraction falls as Bo_g rises"]["verdict"] == "agrees"
+    assert checks["chute: the plug thickens as Bo_g rises"]["verdict"] == "agrees"
+    assert checks["chute: measured stresses = hydrostatic stresses"]["verdict"] == "agrees"
+    assert checks["chute without cohesion: I constant along the depth"]["verdict"] == "agrees"
+    assert checks["chute: cohesion raises theta_stop"]["verdict"] == "agrees"
+    assert checks["chute: cohesion raises theta_acc"]["verdict"] == "differs"   # 29.0 -> 28.0
+    # a rise of nu beyond 2 sigma, a plug thinner by 2 d, a stress 4 % off
+    rows[2]["nu_bulk"] = 0.745
+    rows[2]["plug_thickness"] = 1.0
+    figs[rows[1]["run_dir"]]["syy_over_Ph"] = 1.04
+    figs[rows[0]["run_dir"]]["I_bulk_cv"] = 0.3
+    checks = {c["quantity"].split(" (")[0]: c for c in reproduce.chute_checks(rows, figs, ramps)}
+    for name in ("chute: bulk solid fraction falls as Bo_g rises",
+                 "chute: the plug thickens as Bo_g rises",
+                 "chute: measured stresses = hydrostatic stresses",
+                 "chute without cohesion: I constant along the depth"):
+        assert checks[name]["verdict"] == "differs", name
+    # a single Bo_g at a slope: no trend to judge
+    assert not any("rises" in c["quantity"] for c in reproduce.chute_checks(rows[:1], {}, []))
+    # without a [figures] table, chute runs with a ramp are the ramps' rows
+    groups = reproduce.split_rows(rows + ramps)
+    assert len(groups["chute"]) == 3 and len(groups["ramps"]) == 5

@@ -39,12 +39,14 @@ def _f(row: dict, key: str) -> float:
 
 
 def split_rows(rows: list[dict], roles: dict | None = None) -> dict[str, list[dict]]:
-    """Rows by kind: shear (mu = 0.4), frictionless (mu = 0), other (other mu), walls, chute.
+    """Rows by kind: shear (mu = 0.4), frictionless (mu = 0), other (other mu),
+    walls, chute (ramp = 0), ramps (chute runs with a slope ramp).
 
     ``roles`` (a campaign's ``[figures]``: kind -> sweep names) picks the rows
     of each kind by their sweep instead; rows of other sweeps go to "other"
     (e.g. a stiffness study, shear bands at other n, LAMMPS's own route)."""
-    groups: dict[str, list[dict]] = {"shear": [], "frictionless": [], "walls": [], "chute": []}
+    groups: dict[str, list[dict]] = {"shear": [], "frictionless": [], "walls": [], "chute": [],
+                                     "ramps": []}
     if roles:
         kind_of = {name: kind for kind, names in roles.items() for name in names}
         for r in rows:
@@ -52,6 +54,9 @@ def split_rows(rows: list[dict], roles: dict | None = None) -> dict[str, list[di
         return groups
     for r in rows:
         kind = r["deck"]
+        ramp = _f(r, "ramp")
+        if kind == "chute" and math.isfinite(ramp) and ramp != 0:
+            kind = "ramps"
         if kind == "shear":
             mu = float(r.get("mu", MU_DEFAULT))
             kind = "shear" if mu == MU_DEFAULT else "frictionless" if mu == 0 else "other"
@@ -94,7 +99,8 @@ def fit_alpha(fits: dict, eta_min: float = 10.0) -> dict:
                                None if err is None else np.maximum(err, 1e-6))
 
 
-def comparisons(groups: dict[str, list[dict]], fits: dict, chute_cmp: dict | None) -> list[dict]:
+def comparisons(groups: dict[str, list[dict]], fits: dict, chute_cmp: dict | None,
+                chute_figs: dict | None = None) -> list[dict]:
     """Every quantity the paper gives in words or numbers, ours beside it."""
     shear = groups["shear"]
     out: list[dict] = []
@@ -269,10 +275,13 @@ def comparisons(groups: dict[str, list[dict]], fits: dict, chute_cmp: dict | Non
     # --- chute (Figs. 8-10)
     for r in groups.get("chute", []):
         plug, bog = _f(r, "plug_thickness"), _f(r, "Bog")
+        if bog == 0:       # the paper's estimate is of the cohesive plug
+            continue
         out.append(_check(
             f"chute plug thickness (Bo_g = {bog:g}, theta = {_f(r, 'theta'):g})",
             f"≈ Bo_g/10 = {bog / 10:g} d", f"{plug:.1f} d",
             abs(plug - bog / 10) <= 0.3 * bog / 10, "within 30 % of Bo_g/10", "chute"))
+    out += chute_checks(groups.get("chute", []), chute_figs or {}, groups.get("ramps", []))
     if chute_cmp and chute_cmp.get("compared"):
         rel = chute_cmp["mean_relative_deviation"]
         out.append(_check(
@@ -281,6 +290,147 @@ def comparisons(groups: dict[str, list[dict]], fits: dict, chute_cmp: dict | Non
             f"over {chute_cmp['compared']} layers", abs(rel) <= 0.2, "abs(mean deviation) <= 20 %",
             "fig10_chute_vs_shear.png"))
     return out
+
+
+def _by_theta(rows: list[dict]) -> dict[float, list[dict]]:
+    """Chute rows by slope, each list sorted by Bo_g."""
+    out: dict[float, list[dict]] = {}
+    for r in rows:
+        out.setdefault(_f(r, "theta"), []).append(r)
+    return {t: sorted(rs, key=lambda r: _f(r, "Bog")) for t, rs in sorted(out.items())}
+
+
+def chute_checks(chute_rows: list[dict], figs: dict, ramp_rows: list[dict]) -> list[dict]:
+    """The statements of section 6 on the chute's profiles (Figs. 8-9) and on
+    the stopping and accelerating slopes, ours beside them.  ``figs``: the
+    per-run numbers of fig8_fig9 (run_dir -> dict)."""
+    out: list[dict] = []
+    for theta, rows in _by_theta(chute_rows).items():
+        if len(rows) < 2:
+            continue
+        nu = [(_f(r, "Bog"), _f(r, "nu_bulk"), _f(r, "nu_bulk_err")) for r in rows]
+        steps_ok = all(b[1] - a[1] < 2 * math.hypot(a[2], b[2]) for a, b in zip(nu, nu[1:]))
+        first, last = nu[0], nu[-1]
+        out.append(_check(
+            f"chute: bulk solid fraction falls as Bo_g rises (theta = {theta:g}, Fig. 8a)",
+            "ν(y) constant in the bulk, its mean decreasing with Bo_g",
+            ", ".join(f"{_pm(v, e, '.4f')} (Bo_g = {b:g})" for b, v, e in nu),
+            steps_ok and last[1] < first[1] - 2 * math.hypot(first[2], last[2]),
+            "no rise beyond 2 sigma from one Bo_g to the next; last below first by 2 sigma",
+            "fig8_chute_profiles.png"))
+        plugs = [(_f(r, "Bog"), _f(r, "plug_thickness")) for r in rows]
+        out.append(_check(
+            f"chute: the plug thickens as Bo_g rises (theta = {theta:g}, Fig. 9)",
+            "a solid surface layer, thicker as Bo_g increases",
+            ", ".join(f"{p:.1f} d (Bo_g = {b:g})" for b, p in plugs),
+            all(q >= p - 1.0 for (_, p), (_, q) in zip(plugs, plugs[1:]))
+            and plugs[-1][1] >= plugs[0][1] + 2.0,
+            "never thinner by more than 1 d (a layer) from one Bo_g to the next; "
+            "the largest Bo_g's at least 2 d thicker than the smallest's", "fig9_chute_profiles.png"))
+    drawn = [(r, figs[r["run_dir"]]) for r in chute_rows if r["run_dir"] in figs]
+    if drawn:
+        worst = max(drawn, key=lambda d: max(abs(d[1]["syy_over_Ph"] - 1),
+                                             abs(d[1]["tau_over_tauh"] - 1)))
+        w = worst[1]
+        dev = max(abs(w["syy_over_Ph"] - 1), abs(w["tau_over_tauh"] - 1))
+        out.append(_check(
+            "chute: measured stresses = hydrostatic stresses (eq. 6.1, Fig. 8b)", "good agreement",
+            f"bulk means over {len(drawn)} runs, worst Bo_g = {_f(worst[0], 'Bog'):g}: "
+            f"s_yy/P_h = {w['syy_over_Ph']:.3f}, tau/tau_h = {w['tau_over_tauh']:.3f}",
+            dev <= 0.03, "every run: abs(mean ratio - 1) <= 3 %", "fig8_chute_profiles.png"))
+    bagnold = [(r, d) for r, d in drawn if _f(r, "Bog") == 0]
+    for r, d in bagnold:
+        out.append(_check(
+            f"chute without cohesion: I constant along the depth (Bagnold, theta = "
+            f"{_f(r, 'theta'):g}, Fig. 9)", "approximately constant (but near base and surface)",
+            f"I = {d['I_bulk_mean']:.3f}, relative spread {d['I_bulk_cv']:.2f} over "
+            f"{d['bulk_layers']} bulk layers", d["I_bulk_cv"] <= 0.15,
+            "std/mean of I(y) over the bulk layers <= 0.15", "fig9_chute_profiles.png"))
+    # --- stopping and accelerating slopes (section 6.2: slope ramps)
+    for word, sign, state in (("stop", -1, "stopped"), ("acc", 1, "accelerating")):
+        ends = sorted((_f(r, "Bog"), _f(r, "theta_event"), _f(r, "theta"))
+                      for r in ramp_rows if np.sign(_f(r, "ramp")) == sign
+                      and r.get("state") == state and math.isfinite(_f(r, "theta_event")))
+        if len(ends) < 2:
+            continue
+        out.append(_check(
+            f"chute: cohesion raises theta_{word} (slope ramps)",
+            "cohesion raises the angles at which a flow stops and starts (section 2.2)",
+            ", ".join(f"{t:.2f}° (Bo_g = {b:g})" for b, t, _ in ends),
+            all(b[1] >= a[1] - 0.5 for a, b in zip(ends, ends[1:])) and ends[-1][1] > ends[0][1],
+            "never lower by more than 0.5° from one Bo_g to the next; the largest Bo_g's "
+            "higher than the smallest's", "chute_ramps"))
+    return out
+
+
+def chute_profiles(run_dir: Path) -> dict:
+    """The depth profiles of a chute run (Figs. 8-9): those its analysis wrote
+    into analysis.json (results/ alone), else from its dumps."""
+    from . import chute
+    ana = run_dir / "analysis.json"
+    if ana.is_file():
+        prof = json.loads(ana.read_text()).get("profiles")
+        if prof is not None:
+            return prof
+    return chute.figure_profiles(chute.analyze_run(run_dir, progress=False))
+
+
+def _layers(prof: dict, key: str) -> np.ndarray:
+    return np.array([np.nan if v is None else v for v in prof[key]], float)
+
+
+def chute_profile_numbers(prof: dict) -> dict:
+    """Over the bulk layers of a chute run: the measured stresses over the
+    hydrostatic ones of eq. (6.1) (mean ratios), and the mean and relative
+    spread of I(y) (Bagnold: constant)."""
+    b = np.asarray(prof["bulk"], bool)
+    inertial = _layers(prof, "I")[b]
+    return {"syy_over_Ph": float(np.mean(_layers(prof, "syy")[b] / _layers(prof, "P_h")[b])),
+            "tau_over_tauh": float(np.mean(_layers(prof, "tau")[b] / _layers(prof, "tau_h")[b])),
+            "I_bulk_mean": float(np.mean(inertial)),
+            "I_bulk_cv": float(np.std(inertial) / np.mean(inertial)),
+            "bulk_layers": int(b.sum()), "plug_thickness": prof["plug_thickness"],
+            "surface": prof["surface"]}
+
+
+def fig8_fig9(camp, rows: list[dict], out: Path) -> dict:
+    """Fig. 8 (nu(y); s_yy and tau against the hydrostatic stresses, pressures
+    drawn negative as in the paper) and Fig. 9 (nu(y), v_x(y), I(y)) for the
+    chute rows; returns chute_profile_numbers per run_dir."""
+    plt = _plt()
+    f8, a8 = plt.subplots(1, 2, figsize=(9, 4.2), sharey=True)
+    f9, a9 = plt.subplots(1, 3, figsize=(12, 4.2), sharey=True)
+    numbers = {}
+    colors = plt.cm.viridis(np.linspace(0, 0.9, max(len(rows), 1)))
+    for color, r in zip(colors, sorted(rows, key=lambda r: (_f(r, "theta"), _f(r, "Bog")))):
+        prof = chute_profiles(camp.results / r["run_dir"])
+        numbers[r["run_dir"]] = chute_profile_numbers(prof)
+        y = _layers(prof, "y")
+        label = f"Bo$_g$ = {_f(r, 'Bog'):g}, θ = {_f(r, 'theta'):g}°"
+        a8[0].plot(_layers(prof, "nu"), y, ".-", color=color, label=label)
+        a8[1].plot(-_layers(prof, "syy"), y, "-", color=color)
+        a8[1].plot(-_layers(prof, "P_h"), y, ":", color=color)
+        a8[1].plot(_layers(prof, "tau"), y, "-", color=color)
+        a8[1].plot(_layers(prof, "tau_h"), y, ":", color=color)
+        a9[0].plot(_layers(prof, "nu"), y, ".-", color=color, label=label)
+        a9[1].plot(_layers(prof, "vx"), y, ".-", color=color)
+        a9[1].axhspan(prof["surface"] - prof["plug_thickness"], prof["surface"], color=color,
+                      alpha=0.12)
+        a9[2].plot(_layers(prof, "I"), y, ".-", color=color)
+    a8[0].set(xlabel=r"$\nu$", ylabel="y / d", xlim=(0.3, 0.9))
+    a8[1].set(xlabel=r"$-P$, $-P_h$ (left) and $\tau$, $\tau_h$ (right): measured —, hydrostatic ···")
+    a8[0].legend(fontsize=7)
+    f8.suptitle("Fig. 8: steady flows down the incline")
+    a9[0].set(xlabel=r"$\nu$", ylabel="y / d", xlim=(0.3, 0.9))
+    a9[1].set(xlabel=r"$v_x / \sqrt{gd}$ (shaded: plug)")
+    a9[2].set(xlabel="I", xscale="log")
+    a9[0].legend(fontsize=7)
+    f9.suptitle("Fig. 9: solid fraction, velocity and inertial number")
+    for fig, name in ((f8, "fig8_chute_profiles.png"), (f9, "fig9_chute_profiles.png")):
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=120)
+        plt.close(fig)
+    return numbers
 
 
 # ---------------------------------------------------------------- figures
@@ -456,6 +606,12 @@ def chute_local_law(run_dir: Path) -> dict:
     return chute.local_law(chute.analyze_run(run_dir, progress=False))
 
 
+def _chute_profiles_at_hand(run_dir: Path) -> bool:
+    ana = run_dir / "analysis.json"
+    return ((ana.is_file() and "profiles" in json.loads(ana.read_text()))
+            or _have_dumps(run_dir))
+
+
 def _chute_drawable(run_dir: Path) -> bool:
     ana = run_dir / "analysis.json"
     return ((ana.is_file() and "local_law" in json.loads(ana.read_text()))
@@ -543,10 +699,19 @@ def reproduce(campaign: str | Path, results: str | Path | None = None,
             print("cohesive figures: fig. 10 kept from the last drawing (no atom dumps in results/)")
     if chute_cmp is not None:
         figures.append("fig10_chute_vs_shear.png")
-    checks = comparisons(groups, fits, chute_cmp)
+    chute_figs = None
+    if groups.get("chute") and all(_chute_profiles_at_hand(camp.results / r["run_dir"])
+                                   for r in groups["chute"]):
+        chute_figs = fig8_fig9(camp, groups["chute"], out)
+        figures += ["fig8_chute_profiles.png", "fig9_chute_profiles.png"]
+    elif groups.get("chute") and previous.get("chute_profiles"):
+        chute_figs = previous["chute_profiles"]
+        figures += ["fig8_chute_profiles.png", "fig9_chute_profiles.png"]
+        print("cohesive figures: figs. 8-9 kept from the last drawing (no atom dumps in results/)")
+    checks = comparisons(groups, fits, chute_cmp, chute_figs)
     result = {"campaign": camp.name, "rows": len(rows), "fits": fits, "fig4": result_fig4,
-              "alpha_fit": fit_alpha(fits), "chute_vs_shear": chute_cmp, "checks": checks,
-              "figures": figures}
+              "alpha_fit": fit_alpha(fits), "chute_vs_shear": chute_cmp,
+              "chute_profiles": chute_figs, "checks": checks, "figures": figures}
     io.write_json(out / "reproduction.json", result)
     (out / "reproduction.md").write_text(markdown(checks))
     return result

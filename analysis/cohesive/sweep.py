@@ -80,7 +80,12 @@ SUMMARY_KEYS = ("mu_star", "mu_star_err", "nu", "nu_err", "Z", "Z_err", "P0_over
                 "P0_over_P_err", "I_local", "I_local_err", "stop_rule", "strain",
                 "min_strain", "max_strain", "target_err", "time_to_steady",
                 "steady_detected", "wall_transient", "wall_production", "steps",
-                "production_steps", "timestep")
+                "production_steps", "timestep",
+                # the chute deck's: production means with errors, the outcome and
+                # the slope at which a ramp's flow stopped or accelerated
+                "state", "flow_rate", "flow_rate_err", "mean_velocity", "mean_velocity_err",
+                "nu_bulk", "nu_bulk_err", "H", "H_err", "I_bagnold", "I_bagnold_err",
+                "theta_event", "theta_final", "time_to_decision")
 #: the variables a chain of continued points runs along, per deck, in the
 #: order of the links: a chain over the first (cohesion: eta, Bo_g) for each
 #: value of the second (I; the chute's slope), the chains' first points linked
@@ -93,7 +98,7 @@ ANALYSIS_KEYS = ("localisation_D", "localisation_D_noise", "localisation_D_exces
                  "ell_p", "eps_p", "ell_v", "mu_star_normal",
                  "mu_star_tangential", "mu_star_fabric", "mu_star_eq81", "sliding_fraction",
                  "std_N_over_Nc", "h_star", "h_star_eq44", "plug_thickness", "surface",
-                 "nu_bulk", "tau_over_syy", "tau_over_P", "tan_theta")
+                 "tau_over_syy", "tau_over_P", "tan_theta")
 
 
 class CampaignError(ValueError):
@@ -144,8 +149,9 @@ class Campaign:
     results: Path
     points: list[Point] = field(default_factory=list)
     slurm: dict = field(default_factory=dict)
-    #: [figures]: which sweeps are the plane shear, frictionless, walls and
-    #: chute rows of ``cohesive figures`` (empty: told apart by deck and mu)
+    #: [figures]: which sweeps are the plane shear, frictionless, walls, chute
+    #: and slope-ramp rows of ``cohesive figures`` (empty: told apart by deck,
+    #: mu and ramp)
     figures: dict = field(default_factory=dict)
     #: every point of the campaign file, when ``points`` holds a selection
     #: (--sweep): predecessors in other sweeps are looked up here
@@ -354,7 +360,7 @@ def load_campaign(path: str | Path, results: str | Path | None = None,
 
 
 #: the kinds of rows ``cohesive figures`` draws (``[figures]`` of a campaign)
-FIGURE_ROLES = ("shear", "frictionless", "walls", "chute")
+FIGURE_ROLES = ("shear", "frictionless", "walls", "chute", "ramps")
 
 
 #: seed distance between replicas: the decks draw seed + k and seed + 100 + k
