@@ -155,7 +155,6 @@ def run_collisions(ctx: Context, p: dict) -> dict:
     for integ in INTEGRATORS:
         rs = sorted((r for r in results if r["integrator"] == integ and r is not ref),
                     key=lambda r: r["N"])
-        Ns_ok = [r["N"] for r in rs if r["err_ref_max"] <= TOL]
         # smallest N from which on every finer step stays within 1 %
         nmin = None
         for r in reversed(rs):
@@ -330,7 +329,7 @@ def summary_md(res: dict) -> str:
         out += ["Restitution, max |e/e_ref − 1| over the pairs (ref: gear, τ_c/"
                 f"{coll['reference']['N']}), columns N = τ_c/dt:", "",
                 md_table(["integrator"] + [str(N) for N in Ns], rows), ""]
-        out += [f"N for 1 %: " + ", ".join(f"{k} τ_c/{v}" if v else f"{k} not reached"
+        out += ["N for 1 %: " + ", ".join(f"{k} τ_c/{v}" if v else f"{k} not reached"
                                           for k, v in coll["N_for_1pc"].items()), ""]
     shear = res.get("shear")
     if shear:

@@ -10,7 +10,6 @@ import json
 import sys
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,7 +18,7 @@ from conftest import INPUTS, REPO, run_lammps
 
 sys.path.insert(0, str(REPO / "analysis"))
 from cohesive import io as cio  # noqa: E402
-from cohesive import analyze, rheology  # noqa: E402
+from cohesive import rheology  # noqa: E402
 from cohesive.cli import main  # noqa: E402
 
 DECK = {"n": 200, "h0": 1e-3, "eta": 0, "I": 0.1, "strain": 10, "frames": 100}

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import INPUTS, LMP, mpiexec_command, run_lammps
+from conftest import INPUTS, LMP, mpiexec_command
 
 TIMEOUT = 60  # seconds; a wrong input must fail quickly, never hang
 

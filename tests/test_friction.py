@@ -58,7 +58,7 @@ KN, KT, MU, NC, E_REST = 1.0e5, 5.0e4, 0.4, 30.0, 0.1
 H_C = 4.0 * NC / KN
 BOUND_ABS = 1e-12
 
-HEADER = DECK_2D + f"""region          box block -4 4 -4 4 -0.5 0.5
+HEADER = DECK_2D + """region          box block -4 4 -4 4 -0.5 0.5
 create_box      1 box
 """
 

@@ -170,7 +170,7 @@ def test_compute_forces_at_rest(tmp_path):
     the x force on its right disk is N(h_k) and its left disk gets -N(h_k).
     """
     lines = [HEADER, "region box block -4 4 -2 %d -0.5 0.5" % (3 * len(STATIC_H)),
-             f"create_box 1 box"]
+             "create_box 1 box"]
     for k, h in enumerate(STATIC_H):
         half = (1.0 - h) / 2.0
         lines.append(f"create_atoms 1 single {-half!r} {3.0 * k} 0.0")

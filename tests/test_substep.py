@@ -23,10 +23,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 
-from conftest import RESTART_2D, DECK_2D, read_dump_frames, run_lammps
+from conftest import RESTART_2D, DECK_2D, run_lammps
 from test_equivalence import PREP
 
 CONTINUE = RESTART_2D + """
