@@ -120,6 +120,30 @@ def test_deck_stresses_replace_the_frames_contact_stress(tmp_path):
                                     last) is None
 
 
+def test_ramp_series_from_the_log(tmp_path):
+    """The ramp block by block from log.lammps: the slope at each block's
+    middle; the later line of a block written twice (a run killed and resumed
+    from a checkpoint of its ramp) wins; an earlier attempt's ramp and the
+    echoed print command do not count."""
+    def block(k, q):
+        return (f"flow/control: scan block {k}, time {5 * k:.3g} (max 90)  flow_rate = {q}"
+                f"  mean_velocity = 1.5  kinetic_energy = 2e-3  I_bagnold = 0.1\n")
+    echo = 'print           "ramp: theta from ${theta} at ${ramp} degrees per sqrt(d/g)"\n'
+    start = "ramp: theta from 25 at -0.02 degrees per sqrt(d/g), at most 250 blocks\n"
+    log = tmp_path / "log.lammps"
+    log.write_text(echo + start + "".join(block(k, 90 + k) for k in range(1, 6))   # failed attempt
+                   + echo + start + "".join(block(k, 40 - k) for k in range(1, 4))  # the run
+                   + "restored out at step 100 (time 5.00), stage scan\n"
+                   + block(3, 30.5) + block(4, 29.5))                               # resumed
+    r = chute.ramp_series(log, theta=25.0, ramp=-0.02, block_time=5.0)
+    assert r["block"] == [1, 2, 3, 4]
+    assert r["flow_rate"] == [39.0, 38.0, 30.5, 29.5]
+    np.testing.assert_allclose(r["theta"], [25 - 0.02 * 5 * (k - 0.5) for k in (1, 2, 3, 4)])
+    assert r["kinetic_energy"] == [2e-3] * 4 and set(r) >= {"mean_velocity", "I_bagnold"}
+    log.write_text(echo)                       # no ramp ran
+    assert chute.ramp_series(log, 25.0, -0.02, 5.0)["block"] == []
+
+
 def test_plane_shear_law_interpolation():
     runs = [{"eta": eta, "I": I, "mu_star": 0.25 + 0.01 * eta + (1.0 + 0.1 * eta) * I}
             for eta in (0.0, 10.0, 30.0) for I in (0.01, 0.05, 0.1, 0.2)]
@@ -273,6 +297,11 @@ def test_ramp_down_finds_the_stopping_angle(tmp_path):
     print(f"theta_stop = {theta_stop:.2f} degrees at d theta/dt = -0.25 degrees per sqrt(d/g)")
     assert 5.0 < theta_stop < 22.0
     assert f"flow stopped at theta = {theta_stop:.2f}" in text
+    # the ramp block by block (analysis.json "ramp"): it ends at the stop
+    ramp = chute.ramp_series(tmp_path / "ramp" / "log.lammps", 22.0, -0.25, summary["block_time"])
+    assert len(ramp["block"]) >= 3 and ramp["block"] == list(range(1, len(ramp["block"]) + 1))
+    assert ramp["theta"][-1] - 0.25 * summary["block_time"] / 2 == pytest.approx(theta_stop, abs=0.01)
+    assert ramp["kinetic_energy"][-1] < 1e-3 * max(ramp["kinetic_energy"][0], summary["kinetic_energy_max"])
 
 
 def _run_chute_failing(out: Path, **variables) -> str:

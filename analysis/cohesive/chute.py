@@ -31,6 +31,7 @@ production, sampled every 20 steps), else from the frames of the dumps.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -279,6 +280,35 @@ def analyze_run(run_dir: str | Path, dy: float = 1.0, plugrate: float | None = N
     if summary.get("state") == "stopped":    # at rest: all plug, as the deck reports it
         result.plug_thickness = result.surface
     return result
+
+
+#: the block lines fix flow/control prints in the scan stage, and the line
+#: lib/chute_ramp.in prints when the ramp starts (not its echoed command)
+_SCAN_BLOCK = re.compile(r"^flow/control: scan block (\d+), ")
+_RAMP_START = re.compile(r"^ramp: theta from ")
+_VALUE = re.compile(r"  (\w+) = ([-+0-9.eE]+|nan|inf)")
+
+
+def ramp_series(log: str | Path, theta: float, ramp: float, block_time: float) -> dict:
+    """The slope ramp of a chute run (section 6.2) block by block, from its
+    log: the slope at the middle of each block, theta + ramp (k - 1/2) T_block,
+    and the block means fix flow/control printed (flow_rate, mean_velocity,
+    kinetic_energy, I_bagnold; 4 digits).  The log of a run killed and resumed
+    holds the blocks past its checkpoint twice: the later line wins; the
+    lines before the last start of a ramp (an earlier attempt) are not read."""
+    lines = Path(log).read_text(errors="replace").splitlines()
+    starts = [k for k, ln in enumerate(lines) if _RAMP_START.match(ln)]
+    blocks: dict[int, dict] = {}
+    for ln in lines[starts[-1] + 1:] if starts else []:
+        m = _SCAN_BLOCK.match(ln)
+        if m:
+            blocks[int(m.group(1))] = {k: float(v) for k, v in _VALUE.findall(ln)}
+    order = sorted(blocks)
+    out: dict = {"block": order,
+                 "theta": [theta + ramp * (k - 0.5) * block_time for k in order]}
+    for name in sorted({k for b in blocks.values() for k in b}):
+        out[name] = [blocks[k].get(name, float("nan")) for k in order]
+    return out
 
 
 def plane_shear_law(shear_runs: list[dict]) -> dict[float, tuple[float, float, float, float]]:
