@@ -45,6 +45,7 @@ from conftest import INPUTS, LMP, REPO
 
 sys.path.insert(0, str(REPO / "analysis"))
 from cohesive import sweep  # noqa: E402
+from cohesive.io import write_json  # noqa: E402
 
 COHESIVE = [sys.executable, "-m", "cohesive"]
 # short, soft runs: a strain of 2 at I = 0.2-0.3 takes about a second
@@ -990,3 +991,36 @@ def test_replicated_error_on_synthetic_replicas(tmp_path):
         assert 1.18 < small[q]["r_default"] < 1.45
         # the scatter alone: s/sqrt(k) of 3 degrees of freedom, r ~ sqrt(3) in theory
         assert small[q]["r_scatter"] > 1.4
+
+
+def test_cost_report_counts_every_attempt_and_the_ranks(tmp_path):
+    """cohesive sweep --cost (issue 16, item 6): core-seconds per done point
+    = seconds x ranks; a resumed run's lmp seconds are its last attempt's, so
+    its run control's wall seconds over all attempts count when larger; the
+    ranks are those the run recorded (before that: the sweep's np)."""
+    text = TINY.replace('checkpoint = 1\n', 'checkpoint = 1\nnp = 2\n')
+    camp = sweep.load_campaign(_campaign(tmp_path, text), results=tmp_path / "r")
+    a, b, c, _ = camp.points
+    for p, timing, wall in (
+            (a, {"lmp_seconds": 100.0, "resumed": False, "np": 2}, (60.0, 30.0)),
+            (b, {"lmp_seconds": 50.0, "resumed": True, "np": 1}, (300.0, 40.0)),   # 2 attempts
+            (c, {"lmp_seconds": 80.0, "resumed": False}, (50.0, 20.0))):           # no np kept
+        p.run_dir.mkdir(parents=True)
+        write_json(p.run_dir / "params.json", p.params())
+        write_json(p.run_dir / "summary.json", {"wall_transient": wall[0],
+                                                "wall_production": wall[1], "steps": 1000})
+        write_json(p.run_dir / "analysis.json", {})
+        write_json(p.run_dir / "timing.json", timing)
+    report = sweep.cost_report(camp)
+    by_key = {q["key"]: q for q in report["points"]}
+    assert by_key[a.key]["core_seconds"] == 200.0            # 100 s on 2 ranks
+    assert by_key[b.key]["core_seconds"] == 340.0            # all attempts, 1 rank
+    assert by_key[c.key]["core_seconds"] == 160.0            # the sweep's np = 2
+    entry = report["sweeps"]["shear"]
+    assert (entry["done"], entry["points"]) == (3, 4)
+    assert entry["core_hours"] == pytest.approx(700.0 / 3600.0)
+    assert entry["core_minutes_per_point"]["max"] == pytest.approx(340.0 / 60.0)
+    assert json.loads((camp.root / "cost.json").read_text())["core_hours"] == \
+        pytest.approx(700.0 / 3600.0)
+    assert (camp.root / "cost.csv").read_text().count("\n") == 4   # header + 3 points
+    assert "| shear | 2 | 3 of 4 | 0.19 |" in sweep.cost_markdown(report)

@@ -743,7 +743,7 @@ def run_point(camp: Campaign, point: Point, launcher: str = "auto", lmp: str | N
                 raise CampaignError(f"{point.ident}: lmp exited with {rc}: {tail}")
             if point.continuation:
                 archive_final_state(point.run_dir)
-            timing = {"lmp_seconds": seconds, "resumed": resume}
+            timing = {"lmp_seconds": seconds, "resumed": resume, "np": point.np}
             if start is not None:
                 timing.update({"from": start["from"], "start": start["note"]})
             write_json(point.run_dir / "timing.json", timing)
@@ -1046,8 +1046,9 @@ def replica_row(runs: list[dict]) -> dict:
     return out
 
 
-def _write_rows(stem: Path, rows: list[dict]) -> None:
-    write_json(stem.with_suffix(".json"), rows)
+def _write_rows(stem: Path, rows: list[dict], json_too: bool = True) -> None:
+    if json_too:
+        write_json(stem.with_suffix(".json"), rows)
     columns: list[str] = []
     for r in rows:
         columns += [c for c in r if c not in columns]
@@ -1076,6 +1077,73 @@ def write_table(camp: Campaign, rows: list[dict]) -> list[dict]:
             table.append(replica_row(runs))
     _write_rows(camp.root / "table", table)
     return table
+
+
+def point_cost(point: Point) -> dict:
+    """The cost of a done point: wall seconds of lmp and core-seconds (times
+    its ranks).  timing.json has the last attempt's lmp seconds; for a resumed
+    run the run control's wall seconds over all attempts (transient,
+    production, scan: summary.json) count instead when larger, which miss
+    only the setup before the run control starts (packing, closing, deposit)
+    of the first attempt.  The ranks are those timing.json records (points
+    run before it recorded them: the sweep's np)."""
+    summary = json.loads((point.run_dir / "summary.json").read_text())
+    timing_file = point.run_dir / "timing.json"
+    timing = json.loads(timing_file.read_text()) if timing_file.is_file() else {}
+    control = sum(float(summary.get(k) or 0.0)
+                  for k in ("wall_transient", "wall_production", "wall_scan"))
+    seconds = float(timing.get("lmp_seconds", control))
+    resumed = bool(timing.get("resumed", False))
+    if resumed:
+        seconds = max(seconds, control)
+    # the ranks it ran on (timing.json; before it kept them: the sweep's)
+    ranks = int(timing.get("np", point.np))
+    return {"sweep": point.sweep, "key": point.key, "np": ranks, "seconds": seconds,
+            "core_seconds": seconds * ranks, "resumed": resumed,
+            "steps": summary.get("steps")}
+
+
+def cost_report(camp: Campaign) -> dict:
+    """Core-hours per sweep of the done points (issue 16, item 6), written to
+    cost.json (per sweep and per point) and cost.csv (per point)."""
+    per_point, sweeps = [], {}
+    for p in camp.points:
+        entry = sweeps.setdefault(p.sweep, {"points": 0, "done": 0, "np": p.np,
+                                            "core_seconds": 0.0, "per_point": []})
+        entry["points"] += 1
+        if status(p) != "done":
+            continue
+        c = point_cost(p)
+        per_point.append(c)
+        entry["done"] += 1
+        entry["core_seconds"] += c["core_seconds"]
+        entry["per_point"].append(c["core_seconds"])
+    for entry in sweeps.values():
+        pp = entry.pop("per_point")
+        entry["core_hours"] = entry["core_seconds"] / 3600.0
+        entry["core_minutes_per_point"] = ({"mean": sum(pp) / len(pp) / 60.0,
+                                            "min": min(pp) / 60.0, "max": max(pp) / 60.0}
+                                           if pp else None)
+    total = sum(e["core_seconds"] for e in sweeps.values())
+    report = {"campaign": camp.name, "core_hours": total / 3600.0, "sweeps": sweeps,
+              "points": per_point}
+    camp.root.mkdir(parents=True, exist_ok=True)
+    write_json(camp.root / "cost.json", report)
+    _write_rows(camp.root / "cost", per_point, json_too=False)
+    return report
+
+
+def cost_markdown(report: dict) -> str:
+    lines = ["| sweep | np | done | core-hours | core-min per point: mean (min-max) |",
+             "|---|---|---|---|---|"]
+    for name, e in report["sweeps"].items():
+        pp = e["core_minutes_per_point"]
+        lines.append(f"| {name} | {e['np']} | {e['done']} of {e['points']} | "
+                     f"{e['core_hours']:.2f} | "
+                     + (f"{pp['mean']:.1f} ({pp['min']:.1f}-{pp['max']:.1f})" if pp else "—")
+                     + " |")
+    lines.append(f"| all | | {len(report['points'])} | {report['core_hours']:.2f} | |")
+    return "\n".join(lines)
 
 
 SBATCH = """#!/bin/bash
@@ -1371,6 +1439,8 @@ def register_cli(subparsers) -> None:
                       help="only gather the done points into table.csv / table.json")
     mode.add_argument("--point", metavar="SWEEP/KEY", help="run one point (a Slurm task)")
     mode.add_argument("--list", action="store_true", help="list the points and their status")
+    mode.add_argument("--cost", action="store_true",
+                      help="core-hours per sweep of the done points (cost.json, cost.csv)")
     p.add_argument("--sweep", default=None,
                    help="only this sweep of the campaign (or several: NAME,NAME)")
     p.add_argument("--launcher", default="auto", choices=("auto", "none", "mpirun", "srun"),
@@ -1439,6 +1509,10 @@ def _cmd_sweep(args) -> int:
                 raise CampaignError(f"--point {args.point}: not a point of campaign {camp.name}")
             row = run_point(camp, match[0], args.launcher)
             print(json.dumps(row, indent=1))
+            return 0
+        if args.cost:
+            print(cost_markdown(cost_report(camp)))
+            print(f"wrote {camp.root / 'cost.json'} and {camp.root / 'cost.csv'}")
             return 0
         if args.collect:
             rows = collect(camp)
