@@ -1023,4 +1023,5 @@ def test_cost_report_counts_every_attempt_and_the_ranks(tmp_path):
     assert json.loads((camp.root / "cost.json").read_text())["core_hours"] == \
         pytest.approx(700.0 / 3600.0)
     assert (camp.root / "cost.csv").read_text().count("\n") == 4   # header + 3 points
-    assert "| shear | 2 | 3 of 4 | 0.19 |" in sweep.cost_markdown(report)
+    assert entry["ranks"] == [1, 2]
+    assert "| shear | 1, 2 | 3 of 4 | 0.19 |" in sweep.cost_markdown(report)

@@ -1108,7 +1108,7 @@ def cost_report(camp: Campaign) -> dict:
     cost.json (per sweep and per point) and cost.csv (per point)."""
     per_point, sweeps = [], {}
     for p in camp.points:
-        entry = sweeps.setdefault(p.sweep, {"points": 0, "done": 0, "np": p.np,
+        entry = sweeps.setdefault(p.sweep, {"points": 0, "done": 0, "np": p.np, "ranks": [],
                                             "core_seconds": 0.0, "per_point": []})
         entry["points"] += 1
         if status(p) != "done":
@@ -1118,6 +1118,8 @@ def cost_report(camp: Campaign) -> dict:
         entry["done"] += 1
         entry["core_seconds"] += c["core_seconds"]
         entry["per_point"].append(c["core_seconds"])
+        if c["np"] not in entry["ranks"]:
+            entry["ranks"] = sorted(entry["ranks"] + [c["np"]])
     for entry in sweeps.values():
         pp = entry.pop("per_point")
         entry["core_hours"] = entry["core_seconds"] / 3600.0
@@ -1134,11 +1136,12 @@ def cost_report(camp: Campaign) -> dict:
 
 
 def cost_markdown(report: dict) -> str:
-    lines = ["| sweep | np | done | core-hours | core-min per point: mean (min-max) |",
+    lines = ["| sweep | ranks run on | done | core-hours | core-min per point: mean (min-max) |",
              "|---|---|---|---|---|"]
     for name, e in report["sweeps"].items():
         pp = e["core_minutes_per_point"]
-        lines.append(f"| {name} | {e['np']} | {e['done']} of {e['points']} | "
+        ranks = ", ".join(str(k) for k in e["ranks"]) or f"({e['np']})"
+        lines.append(f"| {name} | {ranks} | {e['done']} of {e['points']} | "
                      f"{e['core_hours']:.2f} | "
                      + (f"{pp['mean']:.1f} ({pp['min']:.1f}-{pp['max']:.1f})" if pp else "—")
                      + " |")
