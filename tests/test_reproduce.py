@@ -7,6 +7,7 @@ files alone."""
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -172,3 +173,24 @@ def test_chute_checks_of_section_6():
     # without a [figures] table, chute runs with a ramp are the ramps' rows
     groups = reproduce.split_rows(rows + ramps)
     assert len(groups["chute"]) == 3 and len(groups["ramps"]) == 5
+
+
+def test_ramp_figure_from_the_committed_series(tmp_path):
+    """The ramps' figure reads each run's analysis.json "ramp" (no log, no dumps)."""
+    import json
+    from types import SimpleNamespace
+    rows = []
+    for bog, ramp, event in ((0, -0.02, 20.5), (0, 0.02, 29.5), (50, -0.02, 22.0)):
+        run = tmp_path / f"c/Bog{bog}_ramp{ramp}"
+        run.mkdir(parents=True)
+        theta = [25 + ramp * 10 * (k - 0.5) for k in range(1, 30)]
+        (run / "analysis.json").write_text(json.dumps({"ramp": {
+            "block": list(range(1, 30)), "theta": theta,
+            "flow_rate": [300 * math.exp((t - 25) / 3) for t in theta]}}))
+        rows.append({"run_dir": f"c/Bog{bog}_ramp{ramp}", "Bog": bog, "ramp": ramp,
+                     "theta_event": event})
+    camp = SimpleNamespace(results=tmp_path)
+    assert reproduce.fig_ramps(camp, rows, tmp_path / "ramps.png")
+    assert (tmp_path / "ramps.png").stat().st_size > 10_000
+    (tmp_path / rows[0]["run_dir"] / "analysis.json").write_text("{}")
+    assert not reproduce.fig_ramps(camp, rows[:1], tmp_path / "none.png")

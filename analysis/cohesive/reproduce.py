@@ -363,6 +363,38 @@ def chute_checks(chute_rows: list[dict], figs: dict, ramp_rows: list[dict]) -> l
     return out
 
 
+def fig_ramps(camp, rows: list[dict], path: Path) -> bool:
+    """The slope ramps (section 6.2): the flow rate block by block against the
+    slope (analysis.json "ramp"), one curve per run, the slope at which the
+    flow stopped or accelerated marked; False if no run has its ramp series."""
+    series = []
+    for r in sorted(rows, key=lambda r: (_f(r, "Bog"), _f(r, "ramp"))):
+        ana = camp.results / r["run_dir"] / "analysis.json"
+        ramp = json.loads(ana.read_text()).get("ramp") if ana.is_file() else None
+        if ramp and ramp.get("block"):
+            series.append((r, ramp))
+    if not series:
+        return False
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    colors = {b: c for b, c in zip(sorted({_f(r, "Bog") for r, _ in series}),
+                                   plt.cm.viridis(np.linspace(0, 0.9, len(series))))}
+    for r, ramp in series:
+        color = colors[_f(r, "Bog")]
+        style = "v-" if _f(r, "ramp") < 0 else "^-"
+        ax.plot(ramp["theta"], ramp["flow_rate"], style, color=color, ms=3,
+                label=f"Bo$_g$ = {_f(r, 'Bog'):g}, {_f(r, 'ramp'):+g}°/√(d/g)")
+        if math.isfinite(_f(r, "theta_event")):
+            ax.axvline(_f(r, "theta_event"), color=color, ls=":", lw=1)
+    ax.set(xlabel="θ (degrees)", ylabel="Q (block mean)", yscale="log",
+           title="Slope ramps: θ$_{stop}$ (▼) and θ$_{acc}$ (▲), dotted")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return True
+
+
 def chute_profiles(run_dir: Path) -> dict:
     """The depth profiles of a chute run (Figs. 8-9): those its analysis wrote
     into analysis.json (results/ alone), else from its dumps."""
@@ -708,6 +740,8 @@ def reproduce(campaign: str | Path, results: str | Path | None = None,
         chute_figs = previous["chute_profiles"]
         figures += ["fig8_chute_profiles.png", "fig9_chute_profiles.png"]
         print("cohesive figures: figs. 8-9 kept from the last drawing (no atom dumps in results/)")
+    if groups.get("ramps") and fig_ramps(camp, groups["ramps"], out / "fig_chute_ramps.png"):
+        figures.append("fig_chute_ramps.png")
     checks = comparisons(groups, fits, chute_cmp, chute_figs)
     result = {"campaign": camp.name, "rows": len(rows), "fits": fits, "fig4": result_fig4,
               "alpha_fit": fit_alpha(fits), "chute_vs_shear": chute_cmp,
