@@ -1025,3 +1025,28 @@ def test_cost_report_counts_every_attempt_and_the_ranks(tmp_path):
     assert (camp.root / "cost.csv").read_text().count("\n") == 4   # header + 3 points
     assert entry["ranks"] == [1, 2]
     assert "| shear | 1, 2 | 3 of 4 | 0.19 |" in sweep.cost_markdown(report)
+
+
+def test_points_start_while_their_ranks_fit_the_cores(tmp_path):
+    """--jobs counts cores: a point of np ranks takes np of them (ranks beyond
+    the cores poll against each other); one larger than --jobs starts alone;
+    a point whose predecessor has not ended waits, the ones behind it may go."""
+    text = TINY + '[[sweep]]\nname = "chute"\ndeck = "chute"\ncheckpoint = 0\nnp = 2\n' \
+        'grid = {{ Bog = [0, 10, 20] }}\n'
+    camp = sweep.load_campaign(_campaign(tmp_path, text), results=tmp_path / "r")
+    shear = [p for p in camp.points if p.deck == "shear"]
+    chute = [p for p in camp.points if p.deck == "chute"]
+    queue = chute + shear
+    pick = sweep.startable
+    assert [p.ident for p in pick(queue, {}, set(), 0, 2)] == [chute[0].ident]
+    assert [p.ident for p in pick(queue, {}, set(), 0, 4)] == [chute[0].ident, chute[1].ident]
+    # one core busy: no chute point fits, a shear point does
+    assert [p.ident for p in pick(queue, {}, set(), 1, 2)] == [shear[0].ident]
+    assert pick(queue, {}, set(), 2, 2) == []
+    # more ranks than cores: alone, and only on an idle machine
+    assert [p.ident for p in pick(queue, {}, set(), 0, 1)] == [chute[0].ident]
+    assert pick(queue, {}, set(), 1, 1) == []
+    # a waiting point is skipped, not a barrier for the others
+    waits = {chute[0].ident: "x/y"}
+    assert [p.ident for p in pick(queue, waits, set(), 0, 3)] == [chute[1].ident, shear[0].ident]
+    assert pick(queue, waits, {"x/y"}, 0, 2)[0].ident == chute[0].ident

@@ -37,8 +37,8 @@ final state is also kept compressed (``final.restart.gz``, about 100 kB at
 n = 800), the one file beside the small outputs that is committed: on a new
 machine the points continuing it start from it, as on the machine it ran on.
 
-Local mode runs the pending points over the cores (``--jobs``) with a
-progress bar.  ``--slurm`` writes a job-array script and runs nothing: each
+Local mode runs the pending points over the cores (``--jobs``; a point of
+np ranks takes np of them) with a progress bar.  ``--slurm`` writes a job-array script and runs nothing: each
 array task runs one point through this same module (``--point``), with
 ``srun`` as the MPI launcher, into the same layout.  ``--collect`` gathers
 the done points into ``table.csv`` and ``table.json``.
@@ -819,7 +819,8 @@ def _maybe_float(v: str):
 
 def run_local(camp: Campaign, jobs: int, launcher: str = "auto", lmp: str | None = None,
               progress: bool = True, only: str | None = None) -> list[dict]:
-    """Run every pending point (at most `jobs` at a time); returns the table rows.
+    """Run every pending point (their ranks on at most `jobs` cores at a time);
+    returns the table rows.
 
     Points fail one by one (FAILED in their folder); the others go on.  With
     continuation, a point that runs afresh waits until its predecessor's run
@@ -877,20 +878,17 @@ def run_local(camp: Campaign, jobs: int, launcher: str = "auto", lmp: str | None
     ended: set[str] = set()     # points whose deck has ended (their successors may start)
     active = finished_count = 0
     while finished_count < len(todo):
-        for p in list(queued):
-            if active >= max(1, jobs):
-                break
-            if waits.get(p.ident) is None or waits[p.ident] in ended:
-                queued.remove(p)
-                active += 1
-                threading.Thread(target=one, args=(p,), daemon=True).start()
+        for p in startable(queued, waits, ended, active, jobs):
+            queued.remove(p)
+            active += p.np
+            threading.Thread(target=one, args=(p,), daemon=True).start()
         msg = events.get()
         if msg[0] == "ended":
             ended.add(msg[1])
             continue
         _, p, row, err = msg
         ended.add(p.ident)
-        active -= 1
+        active -= p.np
         finished_count += 1
         if err is None:
             rows.append(row)
@@ -909,6 +907,23 @@ def run_local(camp: Campaign, jobs: int, launcher: str = "auto", lmp: str | None
     if failures:
         raise CampaignError(f"{len(failures)} point(s) failed:\n" + "\n".join(failures))
     return rows
+
+
+def startable(queued: list[Point], waits: dict[str, str], ended: set[str], busy: int,
+              cores: int) -> list[Point]:
+    """The queued points to start now, in queue order: those whose predecessor
+    (``waits``) has ended and whose ranks fit in the free cores (``cores``
+    minus the ``busy`` ranks of the running points); a point of more ranks
+    than ``cores`` starts alone.  Ranks beyond the cores would spin against
+    each other (MPI ranks poll while they wait)."""
+    out = []
+    for p in queued:
+        if waits.get(p.ident) is not None and waits[p.ident] not in ended:
+            continue
+        if busy + p.np <= max(cores, 1) or busy == 0:
+            out.append(p)
+            busy += p.np
+    return out
 
 
 def pending_predecessors(todo: list[Point], states: dict[str, str]) -> dict[str, str]:
@@ -1429,7 +1444,7 @@ def register_cli(subparsers) -> None:
     from .clitools import add_subcommand
     p = add_subcommand(
         subparsers, "sweep", help="run a campaign's grid: local in parallel, or a Slurm job array",
-        jobs_help="points at once in local mode (default: the cores)",
+        jobs_help="cores in local mode: a point of np ranks takes np of them (default: all)",
         jobs_default=os.cpu_count() or 1)
     p.add_argument("campaign", help="campaign file (TOML), e.g. inputs/campaigns/reduced.toml")
     p.add_argument("--results", default=None,
