@@ -355,11 +355,11 @@ def chute_checks(chute_rows: list[dict], figs: dict, ramp_rows: list[dict]) -> l
             continue
         out.append(_check(
             f"chute: cohesion raises theta_{word} (slope ramps)",
-            "cohesion raises the angles at which a flow stops and starts (section 2.2)",
+            "cohesion raises the angles of repose and of avalanche (section 2.2)",
             ", ".join(f"{t:.2f}° (Bo_g = {b:g})" for b, t, _ in ends),
             all(b[1] >= a[1] - 0.5 for a, b in zip(ends, ends[1:])) and ends[-1][1] > ends[0][1],
             "never lower by more than 0.5° from one Bo_g to the next; the largest Bo_g's "
-            "higher than the smallest's", "chute_ramps"))
+            "higher than the smallest's", "fig_chute_ramps.png"))
     return out
 
 
