@@ -11,6 +11,7 @@ and the verdict) and ``reproduction.md`` (the same as a Markdown table)."""
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from pathlib import Path
@@ -21,6 +22,21 @@ from . import io, rheology
 from .sweep import CampaignError, load_campaign
 
 MU_DEFAULT = 0.4
+
+
+@functools.lru_cache(maxsize=256)
+def _parsed_json(path: str, mtime_ns: int, size: int) -> dict:
+    return json.loads(Path(path).read_text())
+
+
+def run_json(run_dir: Path, name: str = "analysis.json") -> dict:
+    """A run's small output (analysis.json, rheology.json), parsed once per
+    version of the file however many figures read it; {} if it is absent."""
+    path = Path(run_dir) / name
+    if not path.is_file():
+        return {}
+    st = path.stat()
+    return _parsed_json(str(path), st.st_mtime_ns, st.st_size)
 
 
 
@@ -369,8 +385,7 @@ def fig_ramps(camp, rows: list[dict], path: Path) -> bool:
     flow stopped or accelerated marked; False if no run has its ramp series."""
     series = []
     for r in sorted(rows, key=lambda r: (_f(r, "Bog"), _f(r, "ramp"))):
-        ana = camp.results / r["run_dir"] / "analysis.json"
-        ramp = json.loads(ana.read_text()).get("ramp") if ana.is_file() else None
+        ramp = run_json(camp.results / r["run_dir"]).get("ramp")
         if ramp and ramp.get("block"):
             series.append((r, ramp))
     if not series:
@@ -399,11 +414,9 @@ def chute_profiles(run_dir: Path) -> dict:
     """The depth profiles of a chute run (Figs. 8-9): those its analysis wrote
     into analysis.json (results/ alone), else from its dumps."""
     from . import chute
-    ana = run_dir / "analysis.json"
-    if ana.is_file():
-        prof = json.loads(ana.read_text()).get("profiles")
-        if prof is not None:
-            return prof
+    prof = run_json(run_dir).get("profiles")
+    if prof is not None:
+        return prof
     return chute.figure_profiles(chute.analyze_run(run_dir, progress=False))
 
 
@@ -577,19 +590,15 @@ def shear_run_profiles(run_dir: Path):
     """The layer profiles of a shear run (y, gdot, P, tau, nu): those its
     analysis wrote into rheology.json (results/ alone), else from its dumps."""
     from types import SimpleNamespace
-    rheo = run_dir / "rheology.json"
-    if rheo.is_file():
-        prof = json.loads(rheo.read_text()).get("profiles")
-        if prof:
-            return SimpleNamespace(**{k: np.asarray(prof[k], float)
-                                      for k in ("y", "gdot", "P", "tau", "nu")})
+    prof = run_json(run_dir, "rheology.json").get("profiles")
+    if prof:
+        return SimpleNamespace(**{k: np.asarray(prof[k], float)
+                                  for k in ("y", "gdot", "P", "tau", "nu")})
     return rheology.shear_profiles(run_dir)
 
 
 def _profiles_at_hand(run_dir: Path) -> bool:
-    rheo = run_dir / "rheology.json"
-    return ((rheo.is_file() and bool(json.loads(rheo.read_text()).get("profiles")))
-            or _have_dumps(run_dir))
+    return bool(run_json(run_dir, "rheology.json").get("profiles")) or _have_dumps(run_dir)
 
 
 def fig4(walls_dir: Path, biperiodic_dir: Path, path: Path) -> dict:
@@ -630,24 +639,18 @@ def chute_local_law(run_dir: Path) -> dict:
     """The local-law points of a chute run (Fig. 10): from its analysis.json
     (results/ alone), else from its dumps."""
     from . import chute
-    ana = run_dir / "analysis.json"
-    if ana.is_file():
-        law = json.loads(ana.read_text()).get("local_law")
-        if law is not None:
-            return {k: np.asarray(v, float) for k, v in law.items()}
+    law = run_json(run_dir).get("local_law")
+    if law is not None:
+        return {k: np.asarray(v, float) for k, v in law.items()}
     return chute.local_law(chute.analyze_run(run_dir, progress=False))
 
 
 def _chute_profiles_at_hand(run_dir: Path) -> bool:
-    ana = run_dir / "analysis.json"
-    return ((ana.is_file() and "profiles" in json.loads(ana.read_text()))
-            or _have_dumps(run_dir))
+    return "profiles" in run_json(run_dir) or _have_dumps(run_dir)
 
 
 def _chute_drawable(run_dir: Path) -> bool:
-    ana = run_dir / "analysis.json"
-    return ((ana.is_file() and "local_law" in json.loads(ana.read_text()))
-            or _have_dumps(run_dir))
+    return "local_law" in run_json(run_dir) or _have_dumps(run_dir)
 
 
 def chute_comparison(camp, groups: dict, shear: list[dict], out: Path) -> dict | None:
