@@ -194,3 +194,51 @@ def test_ramp_figure_from_the_committed_series(tmp_path):
     assert (tmp_path / "ramps.png").stat().st_size > 10_000
     (tmp_path / rows[0]["run_dir"] / "analysis.json").write_text("{}")
     assert not reproduce.fig_ramps(camp, rows[:1], tmp_path / "none.png")
+
+
+def _chute_profiles(bog: float) -> dict:
+    """Depth profiles of a steady chute flow, as analysis.json holds them."""
+    y = [0.5 + k for k in range(30)]
+    nu = [0.76 - 0.001 * bog * (k > 25) for k in range(30)]
+    p_h = [(30 - v) * 0.76 * math.cos(math.radians(25)) for v in y]
+    return {"y": y, "nu": nu, "vx": [0.1 * v ** 1.5 for v in y],
+            "I": [0.02 + 0.001 * (k % 3) for k in range(30)],
+            "syy": [0.98 * p for p in p_h], "P_h": p_h,
+            "tau": [0.99 * math.tan(math.radians(25)) * p for p in p_h],
+            "tau_h": [math.tan(math.radians(25)) * p for p in p_h],
+            "bulk": [5 <= k <= 22 for k in range(30)], "surface": 30.0,
+            "plug_thickness": 1.0 + bog / 100}
+
+
+def test_a_campaign_under_way_draws_what_it_has(tmp_path):
+    """A campaign with chute rows and no plane-shear row yet: figs. 8-9 and
+    the chute's checks from results/ alone, the other figures named as
+    waiting (no error, no empty figure)."""
+    import json
+    root = Path(__file__).resolve().parent.parent
+    camp_file = tmp_path / "campaigns" / "partial.toml"
+    camp_file.parent.mkdir()
+    camp_file.write_text('name = "partial"\n[figures]\nchute = ["chute"]\n\n[[sweep]]\n'
+                         'name = "chute"\ndeck = "chute"\nvars = { theta = 25 }\n'
+                         'grid = { Bog = [0, 100] }\n')
+    results = tmp_path / "results"
+    rows = []
+    for bog in (0, 100):
+        run = results / "partial" / "chute" / f"Bog{bog}"
+        run.mkdir(parents=True)
+        (run / "analysis.json").write_text(json.dumps({"profiles": _chute_profiles(bog)}))
+        rows.append({"sweep": "chute", "deck": "chute", "key": f"Bog{bog}", "Bog": bog,
+                     "theta": 25, "run_dir": f"partial/chute/Bog{bog}",
+                     "plug_thickness": 1.0 + bog / 100, "nu_bulk": 0.76 - 0.0001 * bog})
+    (results / "partial" / "table.json").write_text(json.dumps(rows))
+    res = reproduce.reproduce(camp_file, results, root / "inputs")
+    out = results / "partial" / "figures"
+    assert res["figures"] == ["fig8_chute_profiles.png", "fig9_chute_profiles.png"]
+    assert all((out / f).stat().st_size > 10_000 for f in res["figures"])
+    assert not list(out.glob("fig6*")) and not list(out.glob("fig10*"))
+    waiting = {w["needs"]: w["figures"] for w in res["waiting"]}
+    assert "6, 7, 11, 12, 14, 15, 17, 4, 10" in waiting.values() and "ramps rows" in waiting
+    checks = {c["quantity"]: c for c in res["checks"]}
+    assert checks["chute plug thickness (Bo_g = 100, theta = 25)"]["ours"] == "2.0 d"
+    assert not any("Fig. 10" in c["quantity"] for c in res["checks"])
+    assert json.loads((out / "reproduction.json").read_text())["waiting"] == res["waiting"]

@@ -682,10 +682,16 @@ def reproduce(campaign: str | Path, results: str | Path | None = None,
     rows = json.loads(table.read_text())
     groups = split_rows(rows, camp.figures)
     shear = groups["shear"]
-    if not shear:
-        raise CampaignError(f"{table}: no plane-shear rows (deck shear, mu = {MU_DEFAULT})")
+    if not rows:
+        raise CampaignError(f"{table}: no finished point yet")
     out = camp.root / "figures"
     out.mkdir(parents=True, exist_ok=True)
+    # a campaign under way draws what its finished points allow and names the
+    # rest (waiting: the figures and the rows they need)
+    waiting = []
+    if not shear:
+        waiting.append({"figures": "6, 7, 11, 12, 14, 15, 17, 4, 10",
+                        "needs": "plane-shear rows (deck shear, mu = %g)" % MU_DEFAULT})
     summaries = [{"eta": _f(r, "eta"), "I": _f(r, "I"), "mu_star": _f(r, "mu_star"),
                   "mu_star_err": _f(r, "mu_star_err"), "nu": _f(r, "nu"), "nu_err": _f(r, "nu_err")}
                  for r in shear]
@@ -694,9 +700,10 @@ def reproduce(campaign: str | Path, results: str | Path | None = None,
     if fits:
         fig6(shear, fits, out / "fig6_friction_dilatancy.png")
         figures.append("fig6_friction_dilatancy.png")
-    fig7(shear, out / "fig7_mu_of_nu.png")
+    if shear:
+        fig7(shear, out / "fig7_mu_of_nu.png")
     grid_rows = [r for r in shear if len({_f(q, "I") for q in shear if _f(q, "eta") == _f(r, "eta")}) > 1]
-    for key, ylabel, name, title, hline, ratio in (
+    for key, ylabel, name, title, hline, ratio in () if not grid_rows else (
             ("Z", "Z", "fig11_coordination.png", "Fig. 11: coordination", None, None),
             ("eps_p", r"$\epsilon_p$", "fig12_persistence.png", "Fig. 12 h: contact persistence", 1.0, None),
             ("std_N_over_Nc", r"std(N/N$_c$)", "fig14_normal_force_std.png", "Fig. 14 b", 1.0, None),
@@ -704,8 +711,14 @@ def reproduce(campaign: str | Path, results: str | Path | None = None,
              None, "mu_star_eq81")):
         fig_vs_eta(grid_rows, key, ylabel, out / name, title, hline, ratio)
         figures.append(name)
-    figures.append("fig7_mu_of_nu.png")
-    if groups.get("frictionless"):
+    if shear:
+        figures.append("fig7_mu_of_nu.png")
+    if shear and not grid_rows:
+        waiting.append({"figures": "6, 11, 12, 14, 17", "needs": "two I at one eta"})
+    for kind, figs in (("chute", "8, 9, 10"), ("ramps", "chute_ramps")):
+        if not groups.get(kind):
+            waiting.append({"figures": figs, "needs": f"{kind} rows"})
+    if groups.get("frictionless") and shear:
         fig15(shear, groups["frictionless"], out / "fig15_frictionless.png")
         figures.append("fig15_frictionless.png")
     # fig. 4 and 10 read the profiles of the committed rheology.json and
@@ -726,7 +739,9 @@ def reproduce(campaign: str | Path, results: str | Path | None = None,
             result_fig4 = previous["fig4"]
             figures.append("fig4_walls_profiles.png")
             print("cohesive figures: fig. 4 kept from the last drawing (no atom dumps in results/)")
-    if all(_chute_drawable(camp.results / r["run_dir"]) for r in groups.get("chute", [])):
+    if not shear:
+        chute_cmp = None
+    elif all(_chute_drawable(camp.results / r["run_dir"]) for r in groups.get("chute", [])):
         chute_cmp = chute_comparison(camp, groups, shear, out)
     else:
         chute_cmp = previous.get("chute_vs_shear")
@@ -748,7 +763,8 @@ def reproduce(campaign: str | Path, results: str | Path | None = None,
     checks = comparisons(groups, fits, chute_cmp, chute_figs)
     result = {"campaign": camp.name, "rows": len(rows), "fits": fits, "fig4": result_fig4,
               "alpha_fit": fit_alpha(fits), "chute_vs_shear": chute_cmp,
-              "chute_profiles": chute_figs, "checks": checks, "figures": figures}
+              "chute_profiles": chute_figs, "checks": checks, "figures": figures,
+              "waiting": waiting}
     io.write_json(out / "reproduction.json", result)
     (out / "reproduction.md").write_text(markdown(checks))
     return result
@@ -773,4 +789,6 @@ def _cmd_figures(args) -> int:
     folder = load_campaign(args.campaign, args.results, args.inputs).root / "figures"
     print(f"{agree} of {len(res['checks'])} comparisons agree; {len(res['figures'])} figures, "
           f"reproduction.json and reproduction.md in {folder}")
+    for w in res["waiting"]:
+        print(f"cohesive figures: figs. {w['figures']} wait for {w['needs']}")
     return 0
