@@ -150,7 +150,8 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
       "value NAME v_a [v_b q] ... [steady NAME abs|rel TOL] ... [steady_test halves|trend N] "
       "[production MIN MAX] [transient MAX] [target NAME ERR] [abort LABEL NAME <|> X [max]] "
       "[abort LABEL NAME rising|falling TOL] [after_abort X] [scan MAX] [checkpoint X] "
-      "[label WORD] [window C] [errors autocorr|blocking|batch|ar1|max] [series FILE] [stage VAR] "
+      "[label WORD] [window C] [errors autocorr|blocking|batch|ar1|max] [series FILE] [blocks FILE] "
+      "[stage VAR] "
       "[event VAR] [outcome VAR] [summary FILE] [record NAME|KEY:VAR|KEY=TEXT ...]";
   if (narg < 9) error->all(FLERR, usage);
 
@@ -172,7 +173,7 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
                             "production", "transient",   "target",   "checkpoint",  "label",
                             "window",     "stage",       "event",    "summary",     "record",
                             "errors",     "series",      "abort",    "after_abort", "scan",
-                            "outcome",    "steady_test", "batches"};
+                            "outcome",    "steady_test", "batches",  "blocks"};
   auto is_keyword = [&](const char *s) {
     for (const char *kw : keywords)
       if (strcmp(s, kw) == 0) return true;
@@ -324,6 +325,10 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
     } else if (kw == "series") {
       need(iarg, 1, "series");
       series_file = arg[iarg + 1];
+      iarg += 2;
+    } else if (kw == "blocks") {
+      need(iarg, 1, "blocks");
+      blocks_file = arg[iarg + 1];
       iarg += 2;
     } else if (kw == "stage") {
       need(iarg, 1, "stage");
@@ -501,6 +506,11 @@ void FixFlowControl::setup(int)
   if (!started) {
     stage_start = last_checkpoint = progress();
     started = 1;
+  }
+  if (!blocks_file.empty() && !blocks_ready) {
+    const double p = progress();    // on all ranks: the variable may need them
+    if (comm->me == 0) start_blocks_file(p);
+    blocks_ready = true;
   }
   set_string(event_var, "none");
   wall_mark = platform::walltime();
@@ -1034,6 +1044,7 @@ void FixFlowControl::end_block()
     }
   }
   print_block(note);
+  if (!blocks_file.empty() && comm->me == 0) write_block_row(p, row, event);
 
   // the largest block values so far (after the checks: `max` compares with earlier blocks)
   for (size_t k = 0; k < values.size(); ++k)
@@ -1632,4 +1643,66 @@ void FixFlowControl::restart(char *buf)
   }
   set_string(stage_var, stage_text());
   set_string(outcome_var, outcome_text());
+  blocks_restored = true;
+}
+
+/* ----------------------------------------------------------------------
+   the blocks file: one line per block of every stage, as the block ended
+   (its stage, its number in the stage, the progress, every value's block
+   mean, the event of the decision).  A state taken back from a restart file
+   keeps the lines up to the progress it was written at and drops the later
+   ones (written by the run that died after it), so that a resumed run's file
+   is the uninterrupted run's; rank 0 only.
+------------------------------------------------------------------------- */
+
+void FixFlowControl::start_blocks_file(double p)
+{
+  std::string kept;
+  if (blocks_restored) {
+    FILE *in = fopen(blocks_file.c_str(), "r");
+    if (in) {
+      char buf[4096];
+      std::string text;
+      size_t n;
+      while ((n = fread(buf, 1, sizeof(buf), in)) > 0) text.append(buf, n);
+      fclose(in);
+      const double limit = p + 1e-9 * std::max(1.0, std::fabs(p));
+      size_t pos = 0;
+      while (pos < text.size()) {
+        size_t end = text.find('\n', pos);
+        if (end == std::string::npos) break;    // a line cut short by the death of the run
+        const std::string line = text.substr(pos, end + 1 - pos);
+        pos = end + 1;
+        if (line[0] == '#') continue;
+        const auto words = utils::split_words(line);
+        double q;
+        if (words.size() > 2 && parse_number(words[2], q) && q <= limit) kept += line;
+      }
+    }
+  }
+  FILE *fp = fopen(blocks_file.c_str(), "w");
+  if (!fp)
+    error->one(FLERR, "fix flow/control: cannot write blocks {}: {}", blocks_file,
+               utils::getsyserror());
+  std::string names;
+  for (const auto &v : values) names += " " + v.name;
+  fmt::print(fp, "# fix flow/control {}: the block means ({} steps each) of every stage\n", id,
+             block_steps);
+  fmt::print(fp, "# stage block {}{} event\n", progress_label, names);
+  fputs(kept.c_str(), fp);
+  fclose(fp);
+}
+
+void FixFlowControl::write_block_row(double p, const std::vector<double> &row,
+                                     const std::string &event)
+{
+  FILE *fp = fopen(blocks_file.c_str(), "a");
+  if (!fp)
+    error->one(FLERR, "fix flow/control: cannot write blocks {}: {}", blocks_file,
+               utils::getsyserror());
+  const size_t nb = stage == SCAN ? scan_blocks : history.size();
+  std::string line = fmt::format("{} {} {}", stage_text(), nb, json_number(p));
+  for (double x : row) line += " " + (std::isfinite(x) ? json_number(x) : std::string("nan"));
+  fmt::print(fp, "{} {}\n", line, event.empty() ? "-" : event);
+  fclose(fp);
 }

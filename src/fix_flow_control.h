@@ -110,6 +110,9 @@ class FixFlowControl : public Fix {
   enum { ERR_AUTOCORR, ERR_BLOCKING, ERR_BATCH, ERR_AR1, ERR_MAX };
   int error_method;
   std::string series_file;
+  std::string blocks_file;    // one line per block (blocks FILE)
+  bool blocks_ready = false;       // the blocks file is open for this run
+  bool blocks_restored = false;    // the state came from a restart file
   std::string stage_var, event_var, outcome_var, summary_file;
   std::vector<std::string> records;
   int maxbins;
@@ -150,6 +153,8 @@ class FixFlowControl : public Fix {
   bool halted;
 
   int parse_series(const std::string &);
+  void start_blocks_file(double);
+  void write_block_row(double, const std::vector<double> &, const std::string &);
   double progress() const;
   void sample();
   void end_block();

@@ -23,6 +23,7 @@ from conftest import INPUTS, LMP, REPO
 
 sys.path.insert(0, str(REPO / "analysis"))
 from cohesive import chute, profiles, sweep  # noqa: E402
+from cohesive.io import read_blocks  # noqa: E402
 
 SMALL = {"n": 300, "L": 20, "h0": 1e-3, "block": 5}
 
@@ -298,8 +299,17 @@ def test_ramp_down_finds_the_stopping_angle(tmp_path):
     assert 5.0 < theta_stop < 22.0
     assert f"flow stopped at theta = {theta_stop:.2f}" in text
     # the ramp block by block (analysis.json "ramp"): it ends at the stop
-    ramp = chute.ramp_series(tmp_path / "ramp" / "log.lammps", 22.0, -0.25, summary["block_time"])
+    ramp = chute.ramp_series(tmp_path / "ramp", 22.0, -0.25, summary["block_time"])
     assert len(ramp["block"]) >= 3 and ramp["block"] == list(range(1, len(ramp["block"]) + 1))
+    # from blocks.dat at full precision: the log's lines (4 digits) are the same blocks
+    logged = chute.ramp_series(tmp_path / "ramp" / "log.lammps", 22.0, -0.25, summary["block_time"])
+    assert logged["block"] == ramp["block"] and set(ramp) > set(logged)
+    for name in ("flow_rate", "kinetic_energy", "I_bagnold"):
+        np.testing.assert_allclose(logged[name], ramp[name], rtol=5e-4, err_msg=name)
+    blocks = read_blocks(tmp_path / "ramp" / "blocks.dat")
+    assert blocks["progress_label"] == "time" and blocks["stage"][0] == "transient"
+    assert blocks["stage"][-1] == "scan" and blocks["event"][-1] == "done"
+    assert np.all(np.diff(blocks["progress"]) > 0)
     assert ramp["theta"][-1] - 0.25 * summary["block_time"] / 2 == pytest.approx(theta_stop, abs=0.01)
     assert ramp["kinetic_energy"][-1] < 1e-3 * max(ramp["kinetic_energy"][0], summary["kinetic_energy_max"])
 
@@ -388,7 +398,9 @@ def test_checkpointed_chute_resumes_exactly(cohesionless, tmp_path):
     assert "stage transient" in (killed / "screen.txt").read_text()
     _same_run(a, b)
     assert a["state"] == "steady" and a["from"] == str(cohesionless[0])
-    for name in ("profile.dat", "dump.atoms.lammpstrj", "dump.contacts"):
+    # the blocks file: the killed copy holds the blocks after the checkpoint
+    # (the production); the resumed run cut them and wrote them again
+    for name in ("profile.dat", "blocks.dat", "dump.atoms.lammpstrj", "dump.contacts"):
         assert (flow / name).read_bytes() == (killed / name).read_bytes(), name
     # a ramp: its last checkpoint is in the scan (with the ramp's start time and
     # the plug of the production in checkpoint.state); the frames append
@@ -402,7 +414,8 @@ def test_checkpointed_chute_resumes_exactly(cohesionless, tmp_path):
     _same_run(c, d)
     assert c["state"] == "stopped" and float(c["theta_event"]) < 22
     assert c["plug_thickness"] == a["plug_thickness"]
-    assert (ramp / "dump.ramp.lammpstrj").read_bytes() == (killed / "dump.ramp.lammpstrj").read_bytes()
+    for name in ("dump.ramp.lammpstrj", "blocks.dat"):
+        assert (ramp / name).read_bytes() == (killed / name).read_bytes(), name
 
 
 def test_chute_resume_without_checkpoint(tmp_path):

@@ -57,7 +57,7 @@ fix control all flow/control sample 5 block 2000 progress v_tnow label time &
 @pytest.fixture(scope="module")
 def ou_run(tmp_path_factory):
     work = tmp_path_factory.mktemp("ou")
-    run = run_lammps(ou_deck(extra="series series.txt"), work, timeout=300)
+    run = run_lammps(ou_deck(extra="series series.txt blocks blocks.dat"), work, timeout=300)
     return run, json.loads((work / "summary.json").read_text()), work / "series.txt"
 
 
@@ -102,6 +102,25 @@ def test_the_estimators_equal_an_independent_implementation(ou_run):
                        ("u_err_batch", batch_means(u, 8)),
                        ("u_err_batch_ar1", ar1_batch_means(u, 8))):
         assert s[key] == pytest.approx(value, rel=1e-9), key
+
+
+def test_the_blocks_file_holds_every_block(ou_run):
+    """blocks FILE: a line per block of every stage as it ended; the
+    production's block means average to the production mean (blocks of
+    equal length), the progress steps by the block length (2000 steps)."""
+    import numpy as np
+    from cohesive.io import read_blocks
+    _, s, series = ou_run
+    blocks = read_blocks(series.parent / "blocks.dat")
+    assert blocks["progress_label"] == "time" and list(blocks["values"]) == ["u"]
+    stages = blocks["stage"]
+    first = stages.index("production")
+    assert set(stages[:first]) == {"transient"} and set(stages[first:]) == {"production"}
+    assert blocks["event"][first - 1] == "steady" and blocks["event"][-1] == "done"
+    assert blocks["block"][first:] == list(range(1, len(stages) - first + 1))
+    np.testing.assert_allclose(np.diff(blocks["progress"]), 2000 * DT, rtol=1e-9)
+    assert 2000 * DT * (len(stages) - first) == pytest.approx(s["time"], rel=1e-9)
+    assert np.mean(blocks["values"]["u"][first:]) == pytest.approx(s["u"], rel=1e-12)
 
 
 def test_recorded_numbers_are_json_in_any_spelling(ou_run):

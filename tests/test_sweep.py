@@ -199,9 +199,9 @@ def test_killed_run_resumes_exactly(tmp_path):
     wall = {"wall_transient", "wall_production"}
     assert {k: v for k, v in a.items() if k not in wall} == {k: v for k, v in b.items() if k not in wall}
     assert wall <= set(a) and wall <= set(b)
-    for name in ("dump.atoms.lammpstrj", "dump.contacts"):
+    for name in ("dump.atoms.lammpstrj", "dump.contacts", "blocks.dat"):
         assert (ref / name).read_bytes() == (run_dir / name).read_bytes(), name
-    assert (ref / name).stat().st_size > 0
+        assert (ref / name).stat().st_size > 0
 
 
 def test_truncate_dump_cuts_a_half_written_frame(tmp_path):

@@ -55,10 +55,11 @@ def analyze_run(run_dir: str | Path, figures: bool = True, progress: bool = True
         # them from the committed analysis.json, without the dumps
         result["local_law"] = {k: v.tolist() for k, v in chute.local_law(res).items()}
         result["profiles"] = chute.figure_profiles(res)
-        if summary.get("ramp") and (run_dir / "log.lammps").is_file():
+        if summary.get("ramp") and any((run_dir / f).is_file()
+                                       for f in ("blocks.dat", "log.lammps")):
             # the slope ramp block by block (theta_stop, theta_acc: section 6.2)
-            result["ramp"] = chute.ramp_series(run_dir / "log.lammps", summary["theta"],
-                                               summary["ramp"], summary["block_time"])
+            result["ramp"] = chute.ramp_series(run_dir, summary["theta"], summary["ramp"],
+                                               summary["block_time"])
         result["seconds"]["chute"] = time.perf_counter() - t0
     else:
         from . import microstructure, network, pictures, rheology

@@ -289,11 +289,31 @@ _RAMP_START = re.compile(r"^ramp: theta from ")
 _VALUE = re.compile(r"  (\w+) = ([-+0-9.eE]+|nan|inf)")
 
 
-def ramp_series(log: str | Path, theta: float, ramp: float, block_time: float) -> dict:
-    """The slope ramp of a chute run (section 6.2) block by block, from its
-    log: the slope at the middle of each block, theta + ramp (k - 1/2) T_block,
-    and the block means fix flow/control printed (flow_rate, mean_velocity,
-    kinetic_energy, I_bagnold; 4 digits).  The log of a run killed and resumed
+def ramp_series(source: str | Path, theta: float, ramp: float, block_time: float) -> dict:
+    """The slope ramp of a chute run (section 6.2) block by block: the slope
+    at the middle of each block, theta + ramp (k - 1/2) T_block, and the block
+    means of fix flow/control's values (flow_rate, mean_velocity, nu_bulk, H,
+    kinetic_energy, Z, I_bagnold).  ``source``: the run's folder (its
+    blocks.dat, at full precision and cut back to the checkpoint by a resumed
+    run; else its log) or its log.lammps."""
+    source = Path(source)
+    if source.is_dir():
+        if (source / "blocks.dat").is_file():
+            blocks = io.read_blocks(source / "blocks.dat")
+            scan = [k for k, s in enumerate(blocks["stage"]) if s == "scan"]
+            order = [blocks["block"][k] for k in scan]
+            out: dict = {"block": order,
+                         "theta": [theta + ramp * (k - 0.5) * block_time for k in order]}
+            for name, col in blocks["values"].items():
+                out[name] = [float(col[k]) for k in scan]
+            return out
+        source = source / "log.lammps"
+    return _ramp_series_from_log(source, theta, ramp, block_time)
+
+
+def _ramp_series_from_log(log: Path, theta: float, ramp: float, block_time: float) -> dict:
+    """ramp_series of a run before blocks.dat: the scan's block lines of its
+    log (the values it prints, 4 digits).  The log of a run killed and resumed
     holds the blocks past its checkpoint twice: the later line wins; the
     lines before the last start of a ramp (an earlier attempt) are not read."""
     lines = Path(log).read_text(errors="replace").splitlines()

@@ -289,6 +289,35 @@ def write_json(path: str | Path, obj, indent: int = 1) -> Path:
     return path
 
 
+def read_blocks(path: str | Path) -> dict:
+    """The blocks file of fix flow/control (keyword ``blocks``; the decks
+    write ``blocks.dat``), a line per block: ``stage`` and ``event`` (lists of
+    strings), ``block`` (its number in its stage), ``progress`` (at its end,
+    in the unit ``progress_label``: strain, time) and ``values``, each value's
+    block means by name (float arrays, nan where it was not defined)."""
+    names: list[str] | None = None
+    rows: list[list[str]] = []
+    with open(path) as fh:
+        for line in fh:
+            words = line.split()
+            if not words:
+                continue
+            if words[0] == "#":
+                if len(words) > 2 and words[1:3] == ["stage", "block"]:
+                    names = words[1:]
+                continue
+            rows.append(words)
+    if names is None:
+        raise ValueError(f"{path}: no column line (# stage block ...): not a blocks file")
+    if any(len(r) != len(names) for r in rows):
+        raise ValueError(f"{path}: a line has not the {len(names)} columns {' '.join(names)}")
+    return {"stage": [r[0] for r in rows], "block": [int(r[1]) for r in rows],
+            "event": [r[-1] for r in rows], "progress_label": names[2],
+            "progress": np.array([float(r[2]) for r in rows]),
+            "values": {name: np.array([float(r[k]) for r in rows])
+                       for k, name in enumerate(names[3:-1], start=3)}}
+
+
 def read_thermo(path: str | Path) -> list[dict[str, np.ndarray]]:
     """Thermo tables of a LAMMPS log: one dict of numpy columns per run.
 
