@@ -54,6 +54,9 @@ namespace {
 // 2: without the abort and scan state; 3: without the definition's fingerprint
 constexpr int RESTART_VERSION = 4;
 constexpr int MIN_BLOCKS_FOR_ERROR = 2;
+// a control variate is used while its production mean is c0 within this
+// fraction of c0 plus three standard errors (control_variate)
+constexpr double CONTROL_TOL = 0.05;
 const double NaN = std::numeric_limits<double>::quiet_NaN();
 
 // a number as JSON: finite -> shortest round-trip text, else null
@@ -147,11 +150,11 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
   wall_scan = 0.0;
   const std::string usage =
       "fix flow/control: usage: fix ID group flow/control sample N block N progress v_name "
-      "value NAME v_a [v_b q] ... [steady NAME abs|rel TOL] ... [steady_test halves|trend N] "
-      "[production MIN MAX] [transient MAX] [target NAME ERR] [abort LABEL NAME <|> X [max]] "
-      "[abort LABEL NAME rising|falling TOL] [after_abort X] [scan MAX] [checkpoint X] "
-      "[label WORD] [window C] [errors autocorr|blocking|batch|ar1|max] [series FILE] [blocks FILE] "
-      "[stage VAR] "
+      "value NAME v_a [v_b q] ... [steady NAME abs|rel TOL] [steady NAME near X TOL] ... "
+      "[steady_test halves|trend N] [production MIN MAX] [transient MAX] [target NAME ERR] "
+      "[abort LABEL NAME <|> X [max]] [abort LABEL NAME rising|falling TOL] [after_abort X] "
+      "[scan MAX] [checkpoint X] [label WORD] [window C] "
+      "[errors autocorr|blocking|batch|ar1|max] [series FILE] [blocks FILE] [stage VAR] "
       "[event VAR] [outcome VAR] [summary FILE] [record NAME|KEY:VAR|KEY=TEXT ...]";
   if (narg < 9) error->all(FLERR, usage);
 
@@ -184,6 +187,8 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
     std::string name;
     int relative;
     double tol;
+    int near = 0;
+    double target = 0.0;
   };
   std::vector<PendingSteady> pending;
   struct PendingAbort {
@@ -252,9 +257,15 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
       PendingSteady s;
       s.name = arg[iarg + 1];
       const std::string mode = arg[iarg + 2];
-      if (mode != "abs" && mode != "rel")
-        error->all(FLERR, "fix flow/control: steady {} {}: accepted abs, rel", s.name, mode);
+      if (mode != "abs" && mode != "rel" && mode != "near")
+        error->all(FLERR, "fix flow/control: steady {} {}: accepted abs, rel, near", s.name, mode);
       s.relative = (mode == "rel");
+      if (mode == "near") {    // steady NAME near X TOL
+        need(iarg, 4, "steady NAME near");
+        s.near = 1;
+        s.target = utils::numeric(FLERR, arg[iarg + 3], false, lmp);
+        ++iarg;
+      }
       s.tol = utils::numeric(FLERR, arg[iarg + 3], false, lmp);
       if (s.tol < 0.0)
         error->all(FLERR, "fix flow/control: steady {} tolerance = {}: must be >= 0", s.name,
@@ -422,7 +433,8 @@ FixFlowControl::FixFlowControl(LAMMPS *lmp, int narg, char **arg) :
   if (block_steps % sample_every)
     error->all(FLERR, "fix flow/control: block = {} steps must be a multiple of sample = {}",
                block_steps, sample_every);
-  for (const auto &s : pending) steadies.push_back({value_index(s.name), s.relative, s.tol});
+  for (const auto &s : pending)
+    steadies.push_back({value_index(s.name), s.relative, s.tol, s.near, s.target});
   for (const auto &a : pending_aborts)
     aborts.push_back({a.label, value_index(a.name), a.op, a.x, a.relmax});
   bool level_abort = false;    // < or >: the conditions checked in the scan
@@ -673,6 +685,18 @@ FixFlowControl::Estimate FixFlowControl::estimate(int k) const
   return e;
 }
 
+// the largest standard error of the mean of a series of bins among the
+// estimators of errors max (NaN: none available)
+double FixFlowControl::largest_error(const std::vector<double> &x) const
+{
+  double err = NaN;
+  for (double e : {FlowStatistics::autocorrelation_window(x, window_c).err,
+                   FlowStatistics::automated_blocking(x).err,
+                   FlowStatistics::ar1_batch_means(x, nbatches).err})
+    if (std::isfinite(e) && !(e <= err)) err = e;
+  return err;
+}
+
 /* ----------------------------------------------------------------------
    control variate (e.g. Nelson, Management Science 36, 1990): c has the
    exact steady mean c0 -- the cell's measured pressure over the imposed
@@ -683,6 +707,12 @@ FixFlowControl::Estimate FixFlowControl::estimate(int k) const
    the estimate x - beta (<c> - c0), beta the regression coefficient of the
    linearised series u on c over the bins, removes them, and its error is
    that of the series u - beta c.
+   The correction holds only if the production's <c> is c0 within its
+   noise: a cell whose box was still closing (stiff grains, <P0>/P = 0.4)
+   would get x moved by beta (<c> - c0), far outside any error bar.  When
+   <c> is further from c0 than CONTROL_TOL c0 plus three standard errors of
+   <c> (the largest of the estimators' for the series of c), the control is
+   not used (the plain estimate, beta 0) and control_off says why.
 ------------------------------------------------------------------------- */
 
 void FixFlowControl::control_variate(const Value &v, std::vector<double> &u, Estimate &e) const
@@ -703,6 +733,17 @@ void FixFlowControl::control_variate(const Value &v, std::vector<double> &u, Est
     var += dc * dc;
   }
   if (!(var > 0.0)) return;    // a constant control: nothing to remove
+  const double cbar = total_sum[v.c] / total_samples;
+  std::vector<double> c(N);
+  for (int i = 0; i < N; ++i) c[i] = bins[i * ns + v.c];
+  double se = largest_error(c);    // a slow mode of c makes <c> - c0 large and its error too
+  if (!std::isfinite(se)) se = std::sqrt(var / (N - 1) / N);
+  if (std::fabs(cbar - v.c0) > CONTROL_TOL * std::fabs(v.c0) + 3.0 * se) {
+    e.control_off = fmt::format("the production mean of {} is {:.4g} +- {:.2g}, not {} (the flow "
+                                "is not in the steady state the control assumes)",
+                                series[v.c], cbar, se, v.c0);
+    return;
+  }
   e.beta = cov / var;
   for (int i = 0; i < N; ++i) u[i] -= e.beta * (bins[i * ns + v.c] - cm);
   e.mean -= e.beta * (total_sum[v.c] / total_samples - v.c0);
@@ -715,6 +756,10 @@ bool FixFlowControl::steady_now() const
   const size_t nb = history.size();
   if (nb < static_cast<size_t>(steady_blocks)) return false;
   for (const auto &s : steadies) {
+    if (s.near) {
+      if (!near_target(s)) return false;
+      continue;
+    }
     if (!steady_trend && steady_blocks == 4) {
       // the four-block test of the first version, operation for operation
       const double m1 = history[nb - 1][s.value], m2 = history[nb - 2][s.value];
@@ -734,6 +779,33 @@ bool FixFlowControl::steady_now() const
     if (std::fabs(change) > tol + noise) return false;
   }
   return true;
+}
+
+/* ----------------------------------------------------------------------
+   steady NAME near X TOL: the mean of the last steady_blocks block values
+   is within TOL plus twice its standard error (from their scatter) of X.
+   A level test where the flow has a known steady value: the cell's
+   pressure ratio P0/P, exactly 1 once the box no longer moves on average
+   (dH/dt = (P0 - P) L / gp, section 3.1); a change test does not see a box
+   still closing slowly at a constant rate (stiff grains: g_p ~ sqrt(k_n)).
+------------------------------------------------------------------------- */
+
+bool FixFlowControl::near_target(const Steady &s) const
+{
+  const int N = steady_blocks;
+  const size_t nb = history.size();
+  if (nb < static_cast<size_t>(N)) return false;
+  double mean = 0.0;
+  for (size_t i = nb - N; i < nb; ++i) mean += history[i][s.value];
+  mean /= N;
+  double var = 0.0;
+  for (size_t i = nb - N; i < nb; ++i) {
+    const double d = history[i][s.value] - mean;
+    var += d * d;
+  }
+  const double se = std::sqrt(var / (N - 1) / N);
+  if (!std::isfinite(mean + se)) return false;
+  return std::fabs(mean - s.target) <= s.tol + 2.0 * se;
 }
 
 /* ----------------------------------------------------------------------
@@ -1260,6 +1332,13 @@ std::string FixFlowControl::record_text(const std::string &item) const
 // the end of the stages: the summary on screen, and as JSON with `summary`
 void FixFlowControl::finish()
 {
+  if (comm->me == 0)
+    for (size_t k = 0; k < values.size(); ++k) {
+      const Estimate e = estimate(static_cast<int>(k));
+      if (!e.control_off.empty())
+        error->warning(FLERR, "fix flow/control: {} without its control variate: {}",
+                       values[k].name, e.control_off);
+    }
   print_summary();
   if (comm->me == 0 && !series_file.empty()) write_series();
   if (!summary_file.empty()) write_json(summary_file, {});
@@ -1341,6 +1420,8 @@ FixFlowControl::summary_items(const std::vector<std::string> &extra) const
     if (v.c >= 0) {
       add(v.name + "_plain", json_number(est[k].plain));
       add(v.name + "_control_beta", json_number(est[k].beta));
+      if (!est[k].control_off.empty())
+        add(v.name + "_control_off", json_string(est[k].control_off));
     }
     // the block error of earlier versions (independent blocks assumed), for comparison
     double s = 0.0, s2 = 0.0;

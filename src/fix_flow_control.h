@@ -56,6 +56,7 @@ class FixFlowControl : public Fix {
     std::string why;       // err not available: why; else an estimator that was not (errors max)
     double plain = 0.0;    // the mean without the control variate
     double beta = 0.0;     // the control variate's coefficient (0: none)
+    std::string control_off;    // the control variate was not used: why
   };
 
  private:
@@ -74,6 +75,8 @@ class FixFlowControl : public Fix {
     int value;
     int relative;
     double tol;
+    int near;         // steady NAME near X TOL: a level test (below)
+    double target;    // its X
   };
   // an abort condition on the block values of a value: below / above x (or x
   // times the largest earlier block value), or still rising / falling at the
@@ -159,6 +162,8 @@ class FixFlowControl : public Fix {
   void sample();
   void end_block();
   bool steady_now() const;
+  bool near_target(const Steady &) const;
+  double largest_error(const std::vector<double> &) const;
   bool window_change(int, double &, double &, double &) const;
   bool production_done(int &) const;
   int check_aborts(const std::vector<double> &, bool);

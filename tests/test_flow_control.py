@@ -174,7 +174,9 @@ def test_target_error_ends_the_production(tmp_path):
     ("progress tnow", "progress tnow: expected v_name"),
     ("production 40 20", "production MAX = 20: must be >= MIN = 40"),
     ("target nothing 0.1", "nothing is not a value defined before"),
-    ("steady u sideways 0.1", "steady u sideways: accepted abs, rel"),
+    ("steady u sideways 0.1", "steady u sideways: accepted abs, rel, near"),
+    ("steady u near 1 -0.1", "steady u tolerance = -0.1: must be >= 0"),
+    ("steady u near 1 0.1", None),
     ("bogus 1", "unknown keyword bogus"),
 ])
 def test_bad_arguments_are_named(tmp_path, change, message):
@@ -386,6 +388,38 @@ def test_steady_tests_halves_and_trend(lammps):
         assert s["steady_detected"] == 1 and s["time_to_steady"] == k * BLOCK, (test, k)
 
 
+def near_steady_block(m: list[float], target: float, tol: float, n: int = 4) -> int:
+    for k in range(n, len(m) + 1):
+        y = m[k - n:k]
+        ybar = sum(y) / n
+        sd = math.sqrt(sum((v - ybar) ** 2 for v in y) / (n - 1))
+        if abs(ybar - target) <= tol + 2 * sd / math.sqrt(n):
+            return k
+    raise AssertionError("no steady block")
+
+
+def test_steady_near_waits_for_the_level(lammps):
+    """A box that still closes at a constant pace: y = 1 - 0.6 exp(-step/3000)
+    (the cell's P0/P) changes by 0.3 % a block, so the change test (abs 0.02)
+    calls it steady at block 4; `steady y near 1 0.05` waits until the mean
+    of the last four blocks is within 0.05 plus twice its error of 1, at the
+    block the documented formula gives."""
+    formula = "1-0.6*exp(-step/3000)"
+
+    def f(s):
+        return 1 - 0.6 * math.exp(-s / 3000)
+
+    m = block_means(f, 1, 400)
+    k_near = near_steady_block(m, 1.0, 0.05)
+    assert halves4_steady_block(m, 0.02) == 4 and k_near > 100
+    for test, k in (("steady y abs 0.02", 4), ("steady y abs 0.02 steady y near 1 0.05", k_near)):
+        fix = (f"fix control all flow/control sample 10 block 50 progress v_p label step value y v_y "
+               f"{test} transient 50000 production 100 100 summary out.json\n")
+        run = lammps(deck(fix, f"variable y equal {formula}\n"))
+        s = json.loads((run.workdir / "out.json").read_text())
+        assert s["steady_detected"] == 1 and s["time_to_steady"] == k * BLOCK, (test, k)
+
+
 # ------------------------------------------------------------ scan
 
 
@@ -506,6 +540,23 @@ def test_control_variate_removes_what_follows_a_variable_of_known_mean(lammps):
     assert s["x"] == pytest.approx(2 + 0.01 * wbar, abs=0.01 * abs(cbar - 1) + 1e-6)
     assert abs(s["x"] - 2) < 0.011 and abs(s["y"] - 2) > 0.02
     assert s["x_err"] < s["y_err"] / 10
+
+
+def test_control_variate_off_when_its_mean_is_not_c0(lammps):
+    """The control variate assumes the steady mean c0: a production whose
+    <c> is 0.5 (a box that has not reached its pressure) must not be
+    corrected by beta (<c> - 1), which would move x by -0.25 here: the plain
+    mean is reported, beta 0, the reason in x_control_off, and a warning."""
+    fix = ("fix control all flow/control sample 10 block 50 progress v_p label step "
+           "value x v_x control v_c 1 transient 200 production 3000 3000 summary out.json\n")
+    variables = ("variable c equal 0.5+0.1*sin(0.0013*step)\n"
+                 "variable x equal 2+0.5*(v_c-0.5)+0.01*cos(0.7*step)\n")
+    run = lammps(deck(fix, variables))
+    s = json.loads((run.workdir / "out.json").read_text())
+    assert s["x"] == s["x_plain"] and s["x_control_beta"] == 0
+    assert abs(s["x"] - 2) < 0.06
+    assert "the production mean of c is 0.5" in s["x_control_off"] and "not 1" in s["x_control_off"]
+    assert "x without its control variate" in run.stdout
 
 
 def test_errors_ar1_on_a_slow_mode(lammps):
