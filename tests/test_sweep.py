@@ -33,6 +33,7 @@ import json
 import math
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -156,32 +157,60 @@ def _last_step(path: Path) -> int:
     return steps[-1] if steps else -1
 
 
-def test_killed_run_resumes_exactly(tmp_path):
-    camp = _campaign(tmp_path, ONE)
-    straight, killed = tmp_path / "straight", tmp_path / "killed"
-    _cohesive("sweep", camp, "--results", straight, "--point", "shear/eta5", cwd=tmp_path)
+@pytest.fixture(scope="module")
+def one_straight(tmp_path_factory):
+    """The point of ONE run without interruption: the reference of the resumes."""
+    work = tmp_path_factory.mktemp("straight")
+    camp = _campaign(work, ONE)
+    _cohesive("sweep", camp, "--results", work / "results", "--point", "shear/eta5", cwd=work)
+    return work / "results" / "one" / "shear" / "eta5"
 
-    run_dir = killed / "one" / "shear" / "eta5"
-    proc = subprocess.Popen(COHESIVE + ["sweep", str(camp), "--results", str(killed),
-                                        "--point", "shear/eta5"], cwd=tmp_path, env=_env(),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
-    ckpt = -1
+
+def _same_run(ref: Path, run_dir: Path) -> None:
+    """Two runs of a point are the same run: every number of summary.json to
+    the last bit (the wall times are the machine's), the dumps and blocks.dat
+    byte for byte."""
+    a = json.loads((ref / "summary.json").read_text())
+    b = json.loads((run_dir / "summary.json").read_text())
+    wall = {"wall_transient", "wall_production"}
+    assert {k: v for k, v in a.items() if k not in wall} == {k: v for k, v in b.items() if k not in wall}
+    assert wall <= set(a) and wall <= set(b)
+    for name in ("dump.atoms.lammpstrj", "dump.contacts", "blocks.dat"):
+        assert (ref / name).read_bytes() == (run_dir / name).read_bytes(), name
+        assert (ref / name).stat().st_size > 0
+
+
+def _kill_when(proc: subprocess.Popen, ready, timeout: float = 300) -> None:
+    """SIGKILL the runner and its lmp once ready() holds (polled every 5 ms)."""
     try:
-        deadline = time.time() + 300
-        while time.time() < deadline and proc.poll() is None:
-            state = run_dir / "checkpoint.state"
-            if state.is_file() and "stage string production" in state.read_text():
-                ckpt = sweep.checkpoint_step(run_dir)
-                if _last_step(run_dir / "dump.atoms.lammpstrj") > ckpt:
-                    break
+        deadline = time.time() + timeout
+        while time.time() < deadline and proc.poll() is None and not ready():
             time.sleep(0.005)
         assert proc.poll() is None, "the run finished before it could be killed"
-        os.killpg(proc.pid, signal.SIGKILL)   # the runner and its lmp
+        os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+
+
+def _start_point(camp: Path, results: Path, cwd: Path) -> subprocess.Popen:
+    return subprocess.Popen(COHESIVE + ["sweep", str(camp), "--results", str(results),
+                                        "--point", "shear/eta5"], cwd=cwd, env=_env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+
+
+def test_killed_run_resumes_exactly(tmp_path, one_straight):
+    camp = _campaign(tmp_path, ONE)
+    killed = tmp_path / "killed"
+    run_dir = killed / "one" / "shear" / "eta5"
+    def past_a_production_checkpoint():
+        state = run_dir / "checkpoint.state"
+        return (state.is_file() and "stage string production" in state.read_text()
+                and _last_step(run_dir / "dump.atoms.lammpstrj") > sweep.checkpoint_step(run_dir))
+
+    _kill_when(_start_point(camp, killed, tmp_path), past_a_production_checkpoint)
     assert not (run_dir / "summary.json").exists()
     ckpt = sweep.checkpoint_step(run_dir)
     assert _last_step(run_dir / "dump.atoms.lammpstrj") > ckpt   # frames to cut back
@@ -192,16 +221,97 @@ def test_killed_run_resumes_exactly(tmp_path):
     assert "resume:" in (run_dir / "stdout.txt").read_text(errors="replace")
     assert json.loads((run_dir / "timing.json").read_text())["resumed"] is True
 
-    ref = straight / "one" / "shear" / "eta5"
-    a = json.loads((ref / "summary.json").read_text())
-    b = json.loads((run_dir / "summary.json").read_text())
-    # every number of the run, to the last bit; the wall times are the machine's
-    wall = {"wall_transient", "wall_production"}
-    assert {k: v for k, v in a.items() if k not in wall} == {k: v for k, v in b.items() if k not in wall}
-    assert wall <= set(a) and wall <= set(b)
-    for name in ("dump.atoms.lammpstrj", "dump.contacts", "blocks.dat"):
-        assert (ref / name).read_bytes() == (run_dir / name).read_bytes(), name
-        assert (ref / name).stat().st_size > 0
+    _same_run(one_straight, run_dir)
+    # a production checkpoint needs the dumps: not parked
+    assert not (run_dir / sweep.PARKED_ARCHIVE).exists()
+
+
+def _committed_copy(src: Path, dst: Path) -> list[str]:
+    """Copy of the folder src with only the files a commit of it keeps (the
+    repository's .gitignore, as for results/<campaign>/<sweep>/<key>/);
+    returns their names."""
+    names = sorted(f.name for f in src.iterdir() if f.is_file())
+    paths = [f"results/full/chute/Bog20/{name}" for name in names]
+    res = subprocess.run(["git", "-C", str(REPO), "check-ignore", "--no-index", "--stdin"],
+                         input="\n".join(paths), capture_output=True, text=True)
+    assert res.returncode in (0, 1), res.stderr
+    ignored = {Path(line).name for line in res.stdout.split()}
+    dst.mkdir(parents=True)
+    kept = [n for n in names if n not in ignored]
+    for name in kept:
+        shutil.copy2(src / name, dst / name)
+    return kept
+
+
+def test_parked_checkpoint_resumes_on_a_new_machine(tmp_path, one_straight):
+    """A run killed in its transient, its folder reduced to what a commit of
+    it keeps (no ckpt.restart, no log, no blocks.dat: only checkpoint.tar.gz
+    beside the small files), resumes in a new results folder and gives the
+    uninterrupted run to the last bit."""
+    camp = _campaign(tmp_path, ONE)
+    old = tmp_path / "machine1" / "one" / "shear" / "eta5"
+    archive = old / sweep.PARKED_ARCHIVE
+
+    def a_transient_checkpoint():
+        return sweep.checkpoint_stage(old) == "transient"
+
+    _kill_when(_start_point(camp, tmp_path / "machine1", tmp_path), a_transient_checkpoint)
+    step = sweep.checkpoint_step(old)
+    # parked by the runner within PARK_POLL of the checkpoint, or by --park
+    proc = _cohesive("sweep", camp, "--results", tmp_path / "machine1", "--park", cwd=tmp_path)
+    assert f"shear/eta5 at step {step}" in proc.stdout and sweep.PARKED_ARCHIVE in proc.stdout
+    assert sweep.parked_step(old) == step
+    blob = archive.read_bytes()
+    assert sweep.park_checkpoint(old) == ("current", step)
+    archive.unlink()
+    assert sweep.park_checkpoint(old) == ("parked", step)
+    assert archive.read_bytes() == blob          # no time stamps: same checkpoint, same bytes
+
+    new = tmp_path / "machine2" / "one" / "shear" / "eta5"
+    kept = _committed_copy(old, new)
+    assert sweep.PARKED_ARCHIVE in kept and "params.json" in kept
+    assert not {"ckpt.restart", "log.lammps", "blocks.dat", "stdout.txt"} & set(kept), kept
+    proc = _cohesive("sweep", camp, "--results", tmp_path / "machine2", "--list", cwd=tmp_path)
+    assert "resumable" in proc.stdout
+    _cohesive("sweep", camp, "--results", tmp_path / "machine2", "--point", "shear/eta5",
+              cwd=tmp_path)
+    assert f"restored {new} at step {step}" in (new / "log.lammps").read_text()
+    _same_run(one_straight, new)
+    assert not (new / sweep.PARKED_ARCHIVE).exists()   # a finished point drops it
+
+
+def test_runner_parks_checkpoints_as_they_come(tmp_path, monkeypatch):
+    """The runner packs each new checkpoint of a transient while the deck
+    runs (a stand-in deck writing three, keeping a copy of the archive after
+    each), and not the one of the production."""
+    run_dir = tmp_path / "point"
+    run_dir.mkdir()
+    deck = tmp_path / "deck.sh"
+    deck.write_text(
+        "#!/bin/sh\nset -e\n"
+        "ckpt() { echo \"restart $1\" > ckpt.restart; printf 'b %s\\n' $1 >> blocks.dat\n"
+        "  printf 'variable ckpt_step equal %s\\nvariable stage string %s\\n' $1 $2 "
+        "> checkpoint.state; sleep 0.5; mkdir after$1; cp checkpoint.tar.gz after$1/; }\n"
+        "ckpt 100 transient; ckpt 200 transient; ckpt 300 production\n")
+    deck.chmod(0o755)
+    monkeypatch.setattr(sweep, "PARK_POLL", 0.05)
+    point = sweep.Point(sweep="s", deck="shear", key="k", variables={}, grid={},
+                        run_dir=run_dir, checkpoint=1.0, np=1)
+    with open(tmp_path / "out.txt", "w") as out:
+        assert sweep._run_parking([str(deck)], out, point) == 0
+    assert sweep.parked_step(run_dir / "after100") == 100
+    assert sweep.parked_step(run_dir / "after200") == 200
+    assert sweep.parked_step(run_dir / "after300") == 200
+    # what it packed: the three files as they were at step 200
+    unpacked = tmp_path / "unpacked"
+    unpacked.mkdir()
+    shutil.copy(run_dir / "after200" / sweep.PARKED_ARCHIVE, unpacked)
+    assert sweep.unpark_checkpoint(unpacked)
+    assert (unpacked / "ckpt.restart").read_text() == "restart 200\n"
+    assert (unpacked / "blocks.dat").read_text() == "b 100\nb 200\n"
+    assert sweep.checkpoint_stage(unpacked) == "transient"
+    # a local checkpoint wins over the archive
+    assert not sweep.unpark_checkpoint(unpacked)
 
 
 def test_truncate_dump_cuts_a_half_written_frame(tmp_path):

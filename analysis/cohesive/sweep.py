@@ -42,6 +42,11 @@ np ranks takes np of them) with a progress bar.  ``--slurm`` writes a job-array 
 array task runs one point through this same module (``--point``), with
 ``srun`` as the MPI launcher, into the same layout.  ``--collect`` gathers
 the done points into ``table.csv`` and ``table.json``.
+
+An unfinished point's last checkpoint of its transient (no dump needed) is
+packed as it comes into ``checkpoint.tar.gz`` (``park_checkpoint``; also
+``--park``), which is committed with the small outputs: a clone on a new
+machine resumes the point from there (``unpark_checkpoint``).
 """
 
 from __future__ import annotations
@@ -472,7 +477,8 @@ def status(point: Point) -> str:
                 f"now asks for {point.params()}: rename the campaign or move that folder")
     if (point.run_dir / "summary.json").is_file():
         return "done" if (point.run_dir / "analysis.json").is_file() else "analyze"
-    if (point.run_dir / "checkpoint.state").is_file():
+    if (point.run_dir / "checkpoint.state").is_file() or \
+            (point.run_dir / PARKED_ARCHIVE).is_file():
         return "resumable"
     if (point.run_dir / "FAILED").is_file():
         return "failed"
@@ -527,6 +533,106 @@ def restore_final_state(run_dir: Path) -> bool:
     with gzip.open(archive, "rb") as fin, os.fdopen(fd, "wb") as fout:
         shutil.copyfileobj(fin, fout)
     os.replace(tmp, target)
+    return True
+
+
+#: a running or stopped point's last checkpoint, packed for a commit
+#: (checkpoint.state, ckpt.restart, blocks.dat): the one file of an
+#: unfinished point that is committed, so that a campaign moved to a new
+#: machine (or a clone) resumes the point from there instead of from its start
+PARKED_ARCHIVE = "checkpoint.tar.gz"
+#: the stages whose checkpoint needs no dump (the dumps start with the
+#: production; lib/stages.in, inputs/chute.in): a checkpoint of the
+#: production (shear decks) or of the chute's ramp needs its dump files,
+#: too large to commit, and is not parked
+PORTABLE_STAGES = ("transient",)
+_PARKED_MEMBERS = ("checkpoint.state", "ckpt.restart", "blocks.dat")
+
+
+def checkpoint_stage(run_dir: Path) -> str | None:
+    """The stage of the last complete checkpoint in run_dir (None: none)."""
+    state = run_dir / "checkpoint.state"
+    if not state.is_file():
+        return None
+    m = re.search(r"^variable stage string (\S+)", state.read_text(), re.M)
+    return m.group(1) if m else None
+
+
+def park_checkpoint(run_dir: Path) -> tuple[str, int | None]:
+    """Pack run_dir's last checkpoint into run_dir/checkpoint.tar.gz if it is
+    of a portable stage and newer than the archive there.  Returns (what,
+    step): what is 'parked', 'current' (the archive holds it already),
+    'not portable' (a production or ramp checkpoint: the archive, if any,
+    keeps an older transient one), 'finished' or 'none' (no checkpoint).
+    The archive has no time stamps (the same checkpoint gives the same
+    bytes); blocks.dat is cut to its complete lines (the deck appends to it
+    while it runs, and a resumed run cuts the lines past its checkpoint)."""
+    import io
+    import tarfile
+    if (run_dir / "summary.json").is_file():
+        return "finished", None
+    # the deck renames ckpt.restart into place before checkpoint.state: a
+    # state read before and after the copy names the restart that was copied
+    for _attempt in range(3):
+        if not (run_dir / "checkpoint.state").is_file() or \
+                not (run_dir / "ckpt.restart").is_file():
+            return "none", None
+        before = (run_dir / "checkpoint.state").read_bytes()
+        step = checkpoint_step(run_dir)
+        if checkpoint_stage(run_dir) not in PORTABLE_STAGES:
+            return "not portable", step
+        archive = run_dir / PARKED_ARCHIVE
+        if archive.is_file() and parked_step(run_dir) == step:
+            return "current", step
+        restart = (run_dir / "ckpt.restart").read_bytes()
+        blocks = b""
+        if (run_dir / "blocks.dat").is_file():
+            blocks = (run_dir / "blocks.dat").read_bytes()
+            blocks = blocks[:blocks.rfind(b"\n") + 1]
+        if (run_dir / "checkpoint.state").read_bytes() != before:
+            continue     # a new checkpoint came in while reading: once more
+        tmp = run_dir / (PARKED_ARCHIVE + ".tmp")
+        with open(tmp, "wb") as raw, \
+                gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0) as gz, \
+                tarfile.open(fileobj=gz, mode="w", format=tarfile.USTAR_FORMAT) as tar:
+            for name, data in zip(_PARKED_MEMBERS, (before, restart, blocks)):
+                info = tarfile.TarInfo(name)
+                info.size, info.mode = len(data), 0o644
+                tar.addfile(info, io.BytesIO(data))
+        tmp.replace(archive)
+        return "parked", step
+    return "none", None
+
+
+def parked_step(run_dir: Path) -> int | None:
+    """The checkpoint step held by run_dir/checkpoint.tar.gz (None: no archive)."""
+    import tarfile
+    archive = run_dir / PARKED_ARCHIVE
+    if not archive.is_file():
+        return None
+    with tarfile.open(archive, "r:gz") as tar:
+        text = tar.extractfile("checkpoint.state").read().decode()
+    m = re.search(r"^variable ckpt_step equal (\d+)", text, re.M)
+    if not m:
+        raise CampaignError(f"{archive}: its checkpoint.state has no ckpt_step line")
+    return int(m.group(1))
+
+
+def unpark_checkpoint(run_dir: Path) -> bool:
+    """Unpack run_dir/checkpoint.tar.gz when run_dir has no ckpt.restart of
+    its own (a point parked on another machine); a local checkpoint is the
+    same run or further on and wins.  True if it unpacked."""
+    import tarfile
+    archive = run_dir / PARKED_ARCHIVE
+    if (run_dir / "ckpt.restart").is_file() or not archive.is_file():
+        return False
+    with tarfile.open(archive, "r:gz") as tar:
+        # ckpt.restart last: unpacking stopped half-way is done again
+        for name in ("checkpoint.state", "blocks.dat", "ckpt.restart"):
+            data = tar.extractfile(name).read()
+            tmp = run_dir / (name + ".unpark")
+            tmp.write_bytes(data)
+            tmp.replace(run_dir / name)
     return True
 
 
@@ -710,6 +816,7 @@ def run_point(camp: Campaign, point: Point, launcher: str = "auto", lmp: str | N
         if st in ("new", "resumable", "failed"):
             resume = st == "resumable"
             if resume:
+                unpark_checkpoint(point.run_dir)
                 step = checkpoint_step(point.run_dir)
                 # (the chute's production dumps are written anew from its
                 # transient's checkpoint; its ramp's frames append)
@@ -734,8 +841,7 @@ def run_point(camp: Campaign, point: Point, launcher: str = "auto", lmp: str | N
                 out.flush()
                 # stdout keeps what the deck prints before it opens its log file
                 # (the checks of the inputs) as well
-                rc = subprocess.run(cmd, stdout=out, stderr=subprocess.STDOUT,
-                                    cwd=point.run_dir).returncode
+                rc = _run_parking(cmd, out, point)
             seconds = time.perf_counter() - t0
             if rc != 0 or not (point.run_dir / "summary.json").is_file():
                 tail = _error_tail(point.run_dir)
@@ -743,6 +849,7 @@ def run_point(camp: Campaign, point: Point, launcher: str = "auto", lmp: str | N
                 raise CampaignError(f"{point.ident}: lmp exited with {rc}: {tail}")
             if point.continuation:
                 archive_final_state(point.run_dir)
+            (point.run_dir / PARKED_ARCHIVE).unlink(missing_ok=True)   # finished: not needed
             timing = {"lmp_seconds": seconds, "resumed": resume, "np": point.np}
             if start is not None:
                 timing.update({"from": start["from"], "start": start["note"]})
@@ -761,6 +868,34 @@ def run_point(camp: Campaign, point: Point, launcher: str = "auto", lmp: str | N
             raise CampaignError(f"{point.ident}: cohesive analyze failed: "
                                 f"{res.stderr.strip()[-500:]}")
     return table_row(point)
+
+
+#: seconds between two looks for a new checkpoint to park
+PARK_POLL = 10.0
+
+
+def _run_parking(cmd: list[str], out, point: Point) -> int:
+    """Run the deck; park every new checkpoint of a portable stage as it comes
+    (park_checkpoint), so that a machine that dies leaves a committable
+    checkpoint behind.  Returns the exit code."""
+    proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, cwd=point.run_dir)
+    state = point.run_dir / "checkpoint.state"
+    seen = None     # the first look parks a checkpoint already there (a resumed run's)
+    while True:
+        try:
+            rc = proc.wait(timeout=PARK_POLL)
+            break
+        except subprocess.TimeoutExpired:
+            pass
+        except BaseException:
+            proc.kill()
+            proc.wait()
+            raise
+        stamp = state.stat().st_mtime_ns if state.is_file() else None
+        if stamp is not None and stamp != seen:
+            seen = stamp
+            park_checkpoint(point.run_dir)
+    return rc
 
 
 def _error_tail(run_dir: Path) -> str:
@@ -1457,6 +1592,10 @@ def register_cli(subparsers) -> None:
                       help="only gather the done points into table.csv / table.json")
     mode.add_argument("--point", metavar="SWEEP/KEY", help="run one point (a Slurm task)")
     mode.add_argument("--list", action="store_true", help="list the points and their status")
+    mode.add_argument("--park", action="store_true",
+                      help="pack the unfinished points' last checkpoints (of their "
+                      "transients) into checkpoint.tar.gz, to commit (the runner does it "
+                      "as they come)")
     mode.add_argument("--cost", action="store_true",
                       help="core-hours per sweep of the done points (cost.json, cost.csv)")
     p.add_argument("--sweep", default=None,
@@ -1527,6 +1666,19 @@ def _cmd_sweep(args) -> int:
                 raise CampaignError(f"--point {args.point}: not a point of campaign {camp.name}")
             row = run_point(camp, match[0], args.launcher)
             print(json.dumps(row, indent=1))
+            return 0
+        if args.park:
+            for p in camp.points:
+                what, step = park_checkpoint(p.run_dir)
+                if what in ("parked", "current"):
+                    size = (p.run_dir / PARKED_ARCHIVE).stat().st_size / 1e3
+                    print(f"{what:12s} {p.ident} at step {step}: "
+                          f"{p.run_dir / PARKED_ARCHIVE} ({size:.0f} kB)")
+                elif what == "not portable":
+                    print(f"{what:12s} {p.ident} at step {step} (stage "
+                          f"{checkpoint_stage(p.run_dir)}: needs its dumps); "
+                          + (f"{PARKED_ARCHIVE} keeps step {parked_step(p.run_dir)}"
+                             if (p.run_dir / PARKED_ARCHIVE).is_file() else "nothing parked"))
             return 0
         if args.cost:
             print(cost_markdown(cost_report(camp)))
