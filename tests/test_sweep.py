@@ -1160,3 +1160,53 @@ def test_points_start_while_their_ranks_fit_the_cores(tmp_path):
     waits = {chute[0].ident: "x/y"}
     assert [p.ident for p in pick(queue, waits, set(), 0, 3)] == [chute[1].ident, shear[0].ident]
     assert pick(queue, waits, {"x/y"}, 0, 2)[0].ident == chute[0].ident
+
+
+def test_time_to_solution_pairs_the_routes(tmp_path):
+    """bench.time_to_solution (issue 16, item 6): a lammps_route point is
+    paired with the plane_shear point of its key; ratio = peer / ours of the
+    seconds (every attempt of a resumed run, as --cost) and of the steps;
+    the routes' mu* and nu differences in combined errors; a key done by one
+    route only is left out."""
+    sys.path.insert(0, str(REPO))
+    from bench import time_to_solution as tts
+    camp_file = _campaign(tmp_path, """name = "tts"
+inputs = "{inputs}"
+[[sweep]]
+name = "plane_shear"
+deck = "shear"
+vars = {{ n = 100 }}
+grid = {{ I = [0.01, 0.1], eta = [0] }}
+[[sweep]]
+name = "lammps_route"
+deck = "shear"
+vars = {{ route = "lammps", n = 100 }}
+grid = {{ I = [0.01, 0.1], eta = [0] }}
+checkpoint = 0
+""")
+    camp = sweep.load_campaign(camp_file, tmp_path / "results")
+
+    def done(ident, seconds, steps, mu, nu, resumed=False, wall=0.0):
+        p = camp.find(ident)
+        p.run_dir.mkdir(parents=True)
+        write_json(p.run_dir / "params.json", p.params())
+        write_json(p.run_dir / "summary.json", {
+            "I": 0.01, "seed": 2026, "steps": steps, "strain": 10.0, "time_to_steady": 4.0,
+            "stop_rule": "target_err", "wall_transient": wall / 2, "wall_production": wall / 2,
+            "mu_star": mu, "mu_star_err": 0.003, "nu": nu, "nu_err": 0.0004})
+        write_json(p.run_dir / "analysis.json", {})
+        write_json(p.run_dir / "timing.json", {"lmp_seconds": seconds, "resumed": resumed, "np": 1})
+
+    # ours resumed: its run control's 1200 s over both attempts count, not the last 400
+    done("plane_shear/I0.01_eta0", 400.0, 1000, 0.280, 0.8090, resumed=True, wall=1200.0)
+    done("lammps_route/I0.01_eta0", 1800.0, 1500, 0.284, 0.8087)
+    done("lammps_route/I0.1_eta0", 100.0, 100, 0.4, 0.78)     # ours not done: no pair
+    res = tts.study(camp)
+    assert [p["key"] for p in res["pairs"]] == ["I0.01_eta0"]
+    p = res["pairs"][0]
+    assert p["ratio_seconds"] == pytest.approx(1.5)
+    assert p["ratio_steps"] == pytest.approx(1.5)
+    assert p["mu_star_difference_sigmas"] == pytest.approx(0.004 / math.hypot(0.003, 0.003))
+    assert p["nu_difference_sigmas"] == pytest.approx(-0.0003 / math.hypot(0.0004, 0.0004))
+    assert res["total"]["ratio_seconds"] == pytest.approx(1.5)
+    assert "| I0.01_eta0 | 1200 | 1800 | 1.50 |" in tts.markdown(res)
