@@ -278,6 +278,8 @@ def test_parked_checkpoint_resumes_on_a_new_machine(tmp_path, one_straight):
     assert f"restored {new} at step {step}" in (new / "log.lammps").read_text()
     _same_run(one_straight, new)
     assert not (new / sweep.PARKED_ARCHIVE).exists()   # a finished point drops it
+    proc = _cohesive("sweep", camp, "--results", tmp_path / "machine2", "--park", cwd=tmp_path)
+    assert "nothing to park" in proc.stdout
 
 
 def test_runner_parks_checkpoints_as_they_come(tmp_path, monkeypatch):

@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import csv
 import gzip
+import io
 import itertools
 import json
 import math
@@ -63,6 +64,7 @@ import shlex
 import shutil
 import subprocess
 import sys
+import tarfile
 import tempfile
 import threading
 import time
@@ -567,8 +569,6 @@ def park_checkpoint(run_dir: Path) -> tuple[str, int | None]:
     The archive has no time stamps (the same checkpoint gives the same
     bytes); blocks.dat is cut to its complete lines (the deck appends to it
     while it runs, and a resumed run cuts the lines past its checkpoint)."""
-    import io
-    import tarfile
     if (run_dir / "summary.json").is_file():
         return "finished", None
     # the deck renames ckpt.restart into place before checkpoint.state: a
@@ -606,7 +606,6 @@ def park_checkpoint(run_dir: Path) -> tuple[str, int | None]:
 
 def parked_step(run_dir: Path) -> int | None:
     """The checkpoint step held by run_dir/checkpoint.tar.gz (None: no archive)."""
-    import tarfile
     archive = run_dir / PARKED_ARCHIVE
     if not archive.is_file():
         return None
@@ -622,7 +621,6 @@ def unpark_checkpoint(run_dir: Path) -> bool:
     """Unpack run_dir/checkpoint.tar.gz when run_dir has no ckpt.restart of
     its own (a point parked on another machine); a local checkpoint is the
     same run or further on and wins.  True if it unpacked."""
-    import tarfile
     archive = run_dir / PARKED_ARCHIVE
     if (run_dir / "ckpt.restart").is_file() or not archive.is_file():
         return False
@@ -1668,8 +1666,10 @@ def _cmd_sweep(args) -> int:
             print(json.dumps(row, indent=1))
             return 0
         if args.park:
+            unfinished = 0
             for p in camp.points:
                 what, step = park_checkpoint(p.run_dir)
+                unfinished += what != "finished" and what != "none"
                 if what in ("parked", "current"):
                     size = (p.run_dir / PARKED_ARCHIVE).stat().st_size / 1e3
                     print(f"{what:12s} {p.ident} at step {step}: "
@@ -1679,6 +1679,8 @@ def _cmd_sweep(args) -> int:
                           f"{checkpoint_stage(p.run_dir)}: needs its dumps); "
                           + (f"{PARKED_ARCHIVE} keeps step {parked_step(p.run_dir)}"
                              if (p.run_dir / PARKED_ARCHIVE).is_file() else "nothing parked"))
+            if not unfinished:
+                print("no unfinished point with a checkpoint: nothing to park")
             return 0
         if args.cost:
             print(cost_markdown(cost_report(camp)))
