@@ -64,10 +64,9 @@ def pair(ours: dict, peer: dict) -> dict:
 
 def study(camp) -> dict:
     """Every key done by both routes, and the sums over them."""
-    by_ident = {p.ident: p for p in camp.points}
     pairs = []
     for peer_point in (p for p in camp.points if p.sweep == PEER):
-        ours_point = by_ident.get(f"{OURS}/{peer_point.key}")
+        ours_point = camp.find(f"{OURS}/{peer_point.key}")
         peer = run(peer_point)
         ours = run(ours_point) if ours_point is not None else None
         if peer is None or ours is None:
