@@ -14,8 +14,12 @@ observable's change from one stiffness to the next against its error.
 
     .venv/bin/python -m bench.chute_stiffness [--results results/full]
         [--shear-table results/reduced/table.json] [--out results/full/chute_stiffness]
+        [--sweep chute ...]
 
 Writes stiffness.json and stiffness.png into --out, prints a Markdown table.
+``--sweep NAME`` (repeatable) reads other chute sweeps instead, the same
+numbers per point (the chute over Bo_g: ``--sweep chute``, written as
+points.json and points.png into results/full/chute).
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "analysis"))
 
 from bench.common import fmt, fmt_pm, md_table, pyplot, savefig, write_json  # noqa: E402
-from cohesive import chute, reproduce  # noqa: E402
+from cohesive import chute, reproduce, sweep  # noqa: E402
 
 #: the study's sweeps in full.toml: h0 = 1e-4 and 1e-5, then 1e-6 on its own
 SWEEPS = ("chute_stiffness", "chute_stiffness_1e-6")
@@ -79,7 +83,9 @@ def point(run_dir: Path, law: dict) -> dict:
            "fig10_rms_relative_deviation": fig10["rms_relative_deviation"],
            "fig10_eta_below_10": fig10["by_eta"]["eta_below_10"]["mean_relative_deviation"],
            "fig10_eta_10_and_above": fig10["by_eta"]["eta_10_and_above"]["mean_relative_deviation"],
-           "fig10_layers": fig10["compared"], "lmp_seconds": timing["lmp_seconds"],
+           "fig10_layers": fig10["compared"],
+           # over every attempt of a resumed run (timing.json: the last one's)
+           "lmp_seconds": sweep.wall_seconds(summary, timing),
            # the step counter of a continued run goes on from its source's:
            # this run's own steps are its simulated time over dt
            "steps": round((summary["time_to_decision"] + summary["time"]) / summary["timestep"]),
@@ -160,9 +166,14 @@ def main(argv=None) -> int:
     p.add_argument("--results", default=str(ROOT / "results" / "full"))
     p.add_argument("--shear-table", default=str(ROOT / "results" / "reduced" / "table.json"))
     p.add_argument("--out", default=None)
+    p.add_argument("--sweep", action="append", default=None,
+                   help=f"a chute sweep of the campaign to read (repeatable; default: "
+                        f"{', '.join(SWEEPS)})")
     args = p.parse_args(argv)
-    sweep_dir = Path(args.results) / SWEEPS[0]
-    runs = sorted(d for name in SWEEPS for d in (Path(args.results) / name).glob("*")
+    sweeps = tuple(args.sweep) if args.sweep else SWEEPS
+    stem = "stiffness" if sweeps == SWEEPS else "points"
+    sweep_dir = Path(args.results) / sweeps[0]
+    runs = sorted(d for name in sweeps for d in (Path(args.results) / name).glob("*")
                   if (d / "analysis.json").is_file())
     if not runs:
         print(f"no finished points in {sweep_dir}", file=sys.stderr)
@@ -171,8 +182,8 @@ def main(argv=None) -> int:
     rows = [point(d, law) for d in runs]
     out = Path(args.out) if args.out else sweep_dir
     result = {"points": rows, "changes": changes(rows), "shear_table": args.shear_table}
-    write_json(out / "stiffness.json", result)
-    plot(rows, out / "stiffness.png")
+    write_json(out / f"{stem}.json", result)
+    plot(rows, out / f"{stem}.png")
     print(markdown(rows))
     for c in result["changes"]:
         print(f"Bo_g = {c['Bog']:g}, h0 {c['h0']}: plug {c['plug_change']:+.1f} d, "
@@ -180,7 +191,7 @@ def main(argv=None) -> int:
                           f"({c[k + '_sigmas']:+.1f} sigma)" for k in ("flow_rate", "nu_bulk", "H"))
               + (f", Fig. 10 {100 * c['fig10_change']:+.1f} points"
                  if c["fig10_change"] is not None else ""))
-    print(f"wrote {out / 'stiffness.json'} and {out / 'stiffness.png'}")
+    print(f"wrote {out / (stem + '.json')} and {out / (stem + '.png')}")
     return 0
 
 

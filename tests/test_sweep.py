@@ -1212,3 +1212,31 @@ checkpoint = 0
     assert p["nu_difference_sigmas"] == pytest.approx(-0.0003 / math.hypot(0.0004, 0.0004))
     assert res["total"]["ratio_seconds"] == pytest.approx(1.5)
     assert "| I0.01_eta0 | 1200 | 1800 | 1.50 |" in tts.markdown(res)
+
+
+def test_chute_points_bench_counts_every_attempt(tmp_path):
+    """bench.chute_stiffness --sweep chute on the committed results/full: one
+    row per finished chute point with its summary's numbers, and its seconds
+    those of cohesive sweep --cost (point_cost: every attempt of a resumed run, not the
+    last attempt's timing.json)."""
+    sys.path.insert(0, str(REPO))
+    from bench import chute_stiffness as cs
+    results = REPO / "results" / "full"
+    done = sorted(d.name for d in (results / "chute").glob("Bog*")
+                  if (d / "analysis.json").is_file())
+    if not done:
+        pytest.skip("no finished chute point in results/full")
+    assert cs.main(["--results", str(results), "--sweep", "chute", "--out", str(tmp_path)]) == 0
+    rows = {r["key"]: r for r in json.loads((tmp_path / "points.json").read_text())["points"]}
+    assert sorted(rows) == done
+    camp = sweep.load_campaign(REPO / "inputs" / "campaigns" / "full.toml",
+                               results=REPO / "results")
+    for key, row in rows.items():
+        summary = json.loads((results / "chute" / key / "summary.json").read_text())
+        assert row["flow_rate"] == summary["flow_rate"] and row["Bog"] == summary["Bog"]
+        assert row["lmp_seconds"] == pytest.approx(
+            sweep.point_cost(camp.find(f"chute/{key}"))["seconds"])
+        timing = json.loads((results / "chute" / key / "timing.json").read_text())
+        if timing["resumed"]:
+            assert row["lmp_seconds"] >= summary["wall_transient"] + summary["wall_production"]
+    assert (tmp_path / "points.png").stat().st_size > 0

@@ -469,6 +469,12 @@ def fig8_fig9(camp, rows: list[dict], out: Path) -> dict:
     a9[0].set(xlabel=r"$\nu$", ylabel="y / d", xlim=(0.3, 0.9))
     a9[1].set(xlabel=r"$v_x / \sqrt{gd}$ (shaded: plug)")
     a9[2].set(xlabel="I", xscale="log")
+    # I(y) spans about one decade: plain numbers at 1, 2, 5 x 10^k, no minor
+    # labels (matplotlib's default labels every minor tick of a short decade)
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+    a9[2].xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    a9[2].xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    a9[2].xaxis.set_minor_formatter(NullFormatter())
     a9[0].legend(fontsize=7)
     f9.suptitle("Fig. 9: solid fraction, velocity and inertial number")
     for fig, name in ((f8, "fig8_chute_profiles.png"), (f9, "fig9_chute_profiles.png")):

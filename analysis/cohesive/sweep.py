@@ -1227,23 +1227,29 @@ def write_table(camp: Campaign, rows: list[dict]) -> list[dict]:
     return table
 
 
-def point_cost(point: Point) -> dict:
-    """The cost of a done point: wall seconds of lmp and core-seconds (times
-    its ranks).  timing.json has the last attempt's lmp seconds; for a resumed
-    run the run control's wall seconds over all attempts (transient,
-    production, scan: summary.json) count instead when larger, which miss
-    only the setup before the run control starts (packing, closing, deposit)
-    of the first attempt.  The ranks are those timing.json records (points
-    run before it recorded them: the sweep's np)."""
-    summary = json.loads((point.run_dir / "summary.json").read_text())
-    timing_file = point.run_dir / "timing.json"
-    timing = json.loads(timing_file.read_text()) if timing_file.is_file() else {}
+def wall_seconds(summary: dict, timing: dict) -> float:
+    """The wall seconds of a done run.  timing.json has the last attempt's lmp
+    seconds; for a resumed run the run control's wall seconds over all
+    attempts (transient, production, scan: summary.json) count instead when
+    larger, which miss only the setup before the run control starts
+    (packing, closing, deposit) of the first attempt."""
     control = sum(float(summary.get(k) or 0.0)
                   for k in ("wall_transient", "wall_production", "wall_scan"))
     seconds = float(timing.get("lmp_seconds", control))
-    resumed = bool(timing.get("resumed", False))
-    if resumed:
+    if timing.get("resumed", False):
         seconds = max(seconds, control)
+    return seconds
+
+
+def point_cost(point: Point) -> dict:
+    """The cost of a done point: wall seconds of lmp (wall_seconds) and
+    core-seconds (times its ranks).  The ranks are those timing.json records
+    (points run before it recorded them: the sweep's np)."""
+    summary = json.loads((point.run_dir / "summary.json").read_text())
+    timing_file = point.run_dir / "timing.json"
+    timing = json.loads(timing_file.read_text()) if timing_file.is_file() else {}
+    seconds = wall_seconds(summary, timing)
+    resumed = bool(timing.get("resumed", False))
     # the ranks it ran on (timing.json; before it kept them: the sweep's)
     ranks = int(timing.get("np", point.np))
     return {"sweep": point.sweep, "key": point.key, "np": ranks, "seconds": seconds,
