@@ -141,6 +141,33 @@ def plot(rows: list[dict], path: Path) -> None:
     savefig(fig, path)
 
 
+def plot_over_bog(rows: list[dict], path: Path) -> None:
+    """The chute at one stiffness against Bo_g: the plug (ours, the
+    plane-shear law's and the paper's Bo_g/10, section 6.2), nu_bulk (Fig.
+    8a), Q and the Fig. 10 deviation."""
+    plt = pyplot()
+    fig, ax = plt.subplots(1, 4, figsize=(14, 3.6))
+    rr = sorted(rows, key=lambda r: r["Bog"])
+    bog = np.array([r["Bog"] for r in rr], float)
+    ax[0].plot(bog, [r["plug"] for r in rr], "ko-", label="ours")
+    ax[0].plot(bog, [np.nan if r["plug_local_law"] is None else r["plug_local_law"] for r in rr],
+               "b^--", label="plane-shear law")
+    ax[0].plot(bog, bog / 10, color="0.6", lw=0.8, ls=":", label="Bo$_g$/10 (paper)")
+    ax[1].errorbar(bog, [r["nu_bulk"] for r in rr], [r["nu_bulk_err"] for r in rr],
+                   fmt="ko-", capsize=3)
+    ax[2].errorbar(bog, [r["flow_rate"] for r in rr], [r["flow_rate_err"] for r in rr],
+                   fmt="ko-", capsize=3)
+    ax[3].plot(bog, [100 * (r["fig10_mean_relative_deviation"] or math.nan) for r in rr], "ko-")
+    for a, label in zip(ax, ("plug thickness / d", r"$\nu_{bulk}$",
+                             r"Q / $d\sqrt{gd}$", "Fig. 10 deviation / %")):
+        a.set_xlabel("Bo$_g$")
+        a.set_ylabel(label)
+    ax[0].legend(fontsize=8)
+    h0 = ", ".join(sorted({f"{r['h0']:g}" for r in rr}))
+    fig.suptitle(rf"chute, $\theta$ = 25$^\circ$, $h_0$ = {h0}: the observables against Bo$_g$")
+    savefig(fig, path)
+
+
 def markdown(rows: list[dict]) -> str:
     header = ["Bo_g", "h0", "state", "transient", "Q", "nu_bulk", "H", "plug (d)", "local law",
               "Fig. 10 dev.: mean, rms", "η < 10", "η ≥ 10", "lmp s", "steps/s"]
@@ -183,7 +210,8 @@ def main(argv=None) -> int:
     out = Path(args.out) if args.out else sweep_dir
     result = {"points": rows, "changes": changes(rows), "shear_table": args.shear_table}
     write_json(out / f"{stem}.json", result)
-    plot(rows, out / f"{stem}.png")
+    # one stiffness (the chute over Bo_g): against Bo_g; else against h0
+    (plot_over_bog if len({r["h0"] for r in rows}) == 1 else plot)(rows, out / f"{stem}.png")
     print(markdown(rows))
     for c in result["changes"]:
         print(f"Bo_g = {c['Bog']:g}, h0 {c['h0']}: plug {c['plug_change']:+.1f} d, "
