@@ -6,7 +6,9 @@ Reads the finished points of the ``chute_stiffness`` sweeps of
 ``inputs/campaigns/full.toml`` (theta = 25 degrees, Bo_g = 0 and 100, h0 =
 1e-4, 1e-5, 1e-6, each stiffer point continued from the softer one) and
 gives, per point: the outcome and the length of its transient, the flow rate
-Q, nu_bulk and H with their errors (fix flow/control), the plug thickness
+Q, nu_bulk and H with their errors (fix flow/control), the change of Q
+and of the kinetic energy across the production (what is left of the
+transient, where the run's blocks.dat was analysed), the plug thickness
 (the deck's and the analysis' definition), the Fig. 10 deviation of the
 chute's sheared bulk layers from the plane-shear law mu*(I, eta) of a
 campaign table, and the cost (lmp seconds, steps).  Then, per Bo_g, each
@@ -91,6 +93,14 @@ def point(run_dir: Path, law: dict) -> dict:
            "steps": round((summary["time_to_decision"] + summary["time"]) / summary["timestep"]),
            "from": timing.get("from")}
     row["steps_per_second"] = row["steps"] / row["lmp_seconds"]
+    # what was left of the transient in the production (analysis.json of
+    # runs whose blocks.dat was at hand: chute.production_drift)
+    drift = ana.get("production_drift", {}).get("values", {})
+    for k in ("flow_rate", "kinetic_energy"):
+        row[k + "_drift"] = drift.get(k, {}).get("relative_change")
+        row[k + "_drift_err"] = drift.get(k, {}).get("change_err")
+        if row[k + "_drift_err"] is not None:
+            row[k + "_drift_err"] /= drift[k]["mean"]
     for k in ("flow_rate", "nu_bulk", "H", "I_bagnold", "mean_velocity"):
         row[k] = summary.get(k)
         row[k + "_err"] = summary.get(k + "_err")
@@ -170,7 +180,8 @@ def plot_over_bog(rows: list[dict], path: Path) -> None:
 
 def markdown(rows: list[dict]) -> str:
     header = ["Bo_g", "h0", "state", "transient", "Q", "nu_bulk", "H", "plug (d)", "local law",
-              "Fig. 10 dev.: mean, rms", "η < 10", "η ≥ 10", "lmp s", "steps/s"]
+              "Fig. 10 dev.: mean, rms", "η < 10", "η ≥ 10", "drift of Q, KE", "lmp s",
+              "steps/s"]
 
     def pct(x, sign="+"):
         return "—" if x is None else f"{100 * x:{sign}.1f} %"
@@ -184,6 +195,8 @@ def markdown(rows: list[dict]) -> str:
                      f"{pct(r['fig10_mean_relative_deviation'])}, "
                      f"{pct(r['fig10_rms_relative_deviation'], '')}",
                      pct(r["fig10_eta_below_10"]), pct(r["fig10_eta_10_and_above"]),
+                     ", ".join(pct(r[k + "_drift"]) for k in ("flow_rate", "kinetic_energy"))
+                     if r.get("flow_rate_drift") is not None else "—",
                      fmt(r["lmp_seconds"], ".0f"), fmt(r["steps_per_second"], ".0f")])
     return md_table(header, body)
 

@@ -239,6 +239,41 @@ def test_cohesionless_summary_matches_analysis(cohesionless):
     assert abs(q / summary["flow_rate"] - 1.0) < 0.05, (q, summary["flow_rate"])
 
 
+def test_trend_change_is_the_least_squares_change():
+    """stats.trend_change: N times the least-squares slope per block and its
+    error from the residuals (the quantities of flow/control's steady test
+    trend N); exact for a line, numpy's polyfit for a noisy series."""
+    from cohesive import stats
+    change, err = stats.trend_change(3.0 + 0.5 * np.arange(10))
+    assert change == pytest.approx(5.0, rel=1e-12) and err == pytest.approx(0.0, abs=1e-12)
+    rng = np.random.default_rng(7)
+    y = 10.0 - 0.2 * np.arange(12) + rng.normal(0.0, 0.3, 12)
+    coef, cov = np.polyfit(np.arange(12.0), y, 1, cov=True)
+    change, err = stats.trend_change(y)
+    assert change == pytest.approx(12 * coef[0], rel=1e-10)
+    assert err == pytest.approx(12 * np.sqrt(cov[0, 0]), rel=1e-10)
+    assert all(np.isnan(stats.trend_change([1.0, 2.0])))
+
+
+def test_production_drift_of_a_run(cohesionless):
+    """analysis.json's production_drift (what is left of the transient): over
+    the production's blocks of blocks.dat, their mean the production mean
+    of fix flow/control (blocks of equal length), and the change the
+    least-squares one."""
+    from cohesive import analyze, stats
+    out, summary, _ = cohesionless
+    ana = analyze.analyze_run(out, figures=False, progress=False)
+    drift = ana["production_drift"]
+    blocks = read_blocks(out / "blocks.dat")
+    rows = [k for k, st in enumerate(blocks["stage"]) if st == "production"]
+    assert drift["blocks"] == len(rows) == summary["blocks"]
+    q = drift["values"]["flow_rate"]
+    assert q["mean"] == pytest.approx(summary["flow_rate"], rel=1e-12)
+    change, err = stats.trend_change(blocks["values"]["flow_rate"][rows])
+    assert (q["change"], q["change_err"]) == (change, err)
+    assert q["relative_change"] == pytest.approx(change / summary["flow_rate"], rel=1e-12)
+
+
 # ------------------------------------------------------------ acceptance 2: the plug
 
 def test_cohesive_flow_has_a_surface_plug(cohesive, cohesionless):

@@ -55,6 +55,12 @@ def analyze_run(run_dir: str | Path, figures: bool = True, progress: bool = True
         # them from the committed analysis.json, without the dumps
         result["local_law"] = {k: v.tolist() for k, v in chute.local_law(res).items()}
         result["profiles"] = chute.figure_profiles(res)
+        if (run_dir / "blocks.dat").is_file():
+            # what is left of the transient in the production (its blocks'
+            # trend): a continued point can pass the steady test while it
+            # still relaxes slowly
+            result["production_drift"] = chute.production_drift(
+                io.read_blocks(run_dir / "blocks.dat"))
         if summary.get("ramp") and any((run_dir / f).is_file()
                                        for f in ("blocks.dat", "log.lammps")):
             # the slope ramp block by block (theta_stop, theta_acc: section 6.2)

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import io
+from . import io, stats
 from .profiles import Profiles, layer_profiles
 
 
@@ -328,6 +328,25 @@ def _ramp_series_from_log(log: Path, theta: float, ramp: float, block_time: floa
                  "theta": [theta + ramp * (k - 0.5) * block_time for k in order]}
     for name in sorted({k for b in blocks.values() for k in b}):
         out[name] = [blocks[k].get(name, float("nan")) for k in order]
+    return out
+
+
+def production_drift(blocks: dict, stage: str = "production") -> dict:
+    """How far the production of a run was from steady: per value of fix
+    flow/control, its change across the production's blocks by the
+    least-squares line (stats.trend_change, the quantity of the decks'
+    steady test ``trend``), relative to its mean, with the error.  A
+    continued chute point can pass the steady test (a change of 2 % over 6
+    blocks) while a slow relaxation goes on: this measures what is left.
+    ``blocks``: io.read_blocks of the run's blocks.dat."""
+    rows = [k for k, s in enumerate(blocks["stage"]) if s == stage]
+    out: dict = {"stage": stage, "blocks": len(rows), "values": {}}
+    for name, col in blocks["values"].items():
+        y = np.asarray(col, float)[rows]
+        change, err = stats.trend_change(y)
+        mean = float(np.nanmean(y)) if len(y) else float("nan")
+        out["values"][name] = {"mean": mean, "change": change, "change_err": err,
+                               "relative_change": change / mean if mean else float("nan")}
     return out
 
 

@@ -61,6 +61,28 @@ def block_error(values, weights=None, nblocks: int = 10) -> float:
     return mean_error(means)
 
 
+def trend_change(values) -> tuple[float, float]:
+    """(change, its error) across a series of block means y_1 ... y_N by its
+    least-squares line: change = N b (b the slope per block), error = N
+    sqrt(s^2/S_xx) with s^2 the residual variance about the line (N - 2
+    degrees of freedom) and S_xx = N (N^2 - 1)/12: the quantities of fix
+    flow/control's ``steady_test trend N`` (docs/fix_flow_control.md), so
+    that a production can be judged by the test its transient passed.  The
+    error assumes independent block means (it is too small for correlated
+    ones).  (nan, nan) below 3 finite values."""
+    y = np.asarray(values, float)
+    y = y[np.isfinite(y)]
+    n = len(y)
+    if n < 3:
+        return float("nan"), float("nan")
+    x = np.arange(n) - 0.5 * (n - 1)
+    sxx = n * (n * n - 1) / 12.0
+    slope = float(np.dot(x, y - y.mean()) / sxx)
+    resid = y - y.mean() - slope * x
+    s2 = float(np.dot(resid, resid) / (n - 2))
+    return n * slope, n * float(np.sqrt(s2 / sxx))
+
+
 # ---------------------------------------------------------------- fits of curves
 
 def first_crossing(R: np.ndarray, F: np.ndarray, level: float) -> float:
