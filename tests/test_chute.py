@@ -380,6 +380,16 @@ def test_continuation_from_another_chute_run(tmp_path):
     assert second["time_to_decision"] < first["steps"] * first["timestep"]
     # the cohesive flow is slower than the cohesionless one it started from
     assert second["flow_rate"] < first["flow_rate"]
+    assert (second["steadytol"], second["steadyblocks"]) == (0.02, 6)
+    # a tighter steady test (steadytol, steadyblocks: what a continued
+    # cohesive flow's slow relaxation needs) decides on its own window: not
+    # before steadyblocks blocks of the continued run
+    strict = run_chute(tmp_path / "bog10_strict", theta=22, Bog=10, time=5, frames=2,
+                       steadytol=0.005, steadyblocks=10, **{"from": src}, **SMALL)
+    assert (strict["steadytol"], strict["steadyblocks"]) == (0.005, 10)
+    blocks = read_blocks(tmp_path / "bog10_strict" / "blocks.dat")
+    assert blocks["stage"].count("transient") >= 10
+    assert strict["time_to_decision"] >= 10 * SMALL["block"] * (1 - 1e-9)
     screen = _run_chute_failing(tmp_path / "bad_n", theta=22, Bog=10, **{"from": src},
                                 **dict(SMALL, n=301))
     assert f"ERROR: variable from = {src}: its state has 320 grains, this run 321" in screen

@@ -504,16 +504,23 @@ def test_campaign_files_of_the_repository(tmp_path):
     assert stiffest.predecessor == "chute_stiffness/Bog100_h01e-05" and stiffest.np == 2
     # the chute: one chain along Bo_g after the study's Bo_g = 0 flow; each ramp
     # continues the chute point of its Bo_g
-    chute_pred = {p.ident: p.predecessor for p in full.points if p.sweep in ("chute", "chute_ramps")}
+    # continues the relaxed point of its Bo_g, and each relaxed point the chute
+    # point of its Bo_g, with the tighter steady test
+    chute_pred = {p.ident: p.predecessor for p in full.points
+                  if p.sweep in ("chute", "chute_relaxed", "chute_ramps")}
     assert chute_pred["chute/Bog0"] == "chute_stiffness/Bog0_h01e-05"
     assert chute_pred["chute/Bog200"] == "chute/Bog150"
-    assert chute_pred["chute_ramps/Bog100_ramp0.02"] == "chute/Bog100"
-    assert len(chute_pred) == 12
+    assert chute_pred["chute_relaxed/Bog50"] == "chute/Bog50"
+    assert chute_pred["chute_ramps/Bog100_ramp0.02"] == "chute_relaxed/Bog100"
+    assert len(chute_pred) == 18
+    relaxed = [p for p in full.points if p.sweep == "chute_relaxed"]
+    assert {(p.variables["steadytol"], p.variables["steadyblocks"], p.np) for p in relaxed} \
+        == {("0.005", "12", 2)}
     # the chute sweeps that have not run checkpoint their transient (and ramp)
     # every 50 sqrt(d/g); the study's first four ran without (params.json: 0)
     ckpt = {p.sweep: p.checkpoint for p in full.points if p.deck == "chute"}
     assert ckpt == {"chute_stiffness": 0.0, "chute_stiffness_1e-6": 50.0, "chute": 50.0,
-                    "chute_ramps": 50.0}
+                    "chute_relaxed": 50.0, "chute_ramps": 50.0}
     cmd = sweep.point_command(full, next(p for p in full.points if p.ident == "chute/Bog20"),
                               resume=True, launcher="mpirun")
     assert cmd[cmd.index("checkpoint") + 1] == "50" and cmd[cmd.index("resume") + 1] == "yes"
