@@ -133,6 +133,21 @@ def test_split_rows_by_the_campaigns_figures_table():
     assert len(reproduce.split_rows(rows)["shear"]) == len(ETAS) * len(IS) + 2
 
 
+def test_split_rows_the_first_named_sweep_draws_a_shared_point():
+    """chute = ["chute_relaxed", "chute"]: at a Bo_g both hold, the relaxed
+    rerun is drawn and the chain's row is not; elsewhere the chain fills in."""
+    rows = [{"sweep": "chute", "deck": "chute", "key": f"Bog{b}", "Bog": b} for b in (0, 20, 50)]
+    rows.append({"sweep": "chute_relaxed", "deck": "chute", "key": "Bog20", "Bog": 20})
+    groups = reproduce.split_rows(rows, {"chute": ["chute_relaxed", "chute"]})
+    assert sorted((r["Bog"], r["sweep"]) for r in groups["chute"]) == [
+        (0, "chute"), (20, "chute_relaxed"), (50, "chute")]
+    assert [(r["sweep"], r["key"]) for r in groups["other"]] == [("chute", "Bog20")]
+    # the other order draws the chain's point
+    groups = reproduce.split_rows(rows, {"chute": ["chute", "chute_relaxed"]})
+    assert sorted((r["Bog"], r["sweep"]) for r in groups["chute"]) == [
+        (0, "chute"), (20, "chute"), (50, "chute")]
+
+
 def _chute_row(bog, nu, plug, theta=25.0, **extra):
     return {"deck": "chute", "sweep": "chute", "run_dir": f"c/Bog{bog:g}", "Bog": bog,
             "theta": theta, "ramp": 0.0, "nu_bulk": nu, "nu_bulk_err": 0.001,

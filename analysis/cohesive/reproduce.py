@@ -60,13 +60,26 @@ def split_rows(rows: list[dict], roles: dict | None = None) -> dict[str, list[di
 
     ``roles`` (a campaign's ``[figures]``: kind -> sweep names) picks the rows
     of each kind by their sweep instead; rows of other sweeps go to "other"
-    (e.g. a stiffness study, shear bands at other n, LAMMPS's own route)."""
+    (e.g. a stiffness study, shear bands at other n, LAMMPS's own route).
+    Where two sweeps of a kind hold the same point (the same ``key``, e.g. the
+    chute's chain and its relaxed rerun at one Bo_g), the one named first
+    draws it and the other's row goes to "other"."""
     groups: dict[str, list[dict]] = {"shear": [], "frictionless": [], "walls": [], "chute": [],
                                      "ramps": []}
     if roles:
         kind_of = {name: kind for kind, names in roles.items() for name in names}
+        rank = {name: i for names in roles.values() for i, name in enumerate(names)}
+        first: dict[tuple[str, str], int] = {}
         for r in rows:
-            groups.setdefault(kind_of.get(r["sweep"], "other"), []).append(r)
+            if r["sweep"] in kind_of and r.get("key") is not None:
+                point = (kind_of[r["sweep"]], r["key"])
+                first[point] = min(first.get(point, rank[r["sweep"]]), rank[r["sweep"]])
+        for r in rows:
+            kind = kind_of.get(r["sweep"], "other")
+            if kind != "other" and r.get("key") is not None \
+                    and first[(kind, r["key"])] < rank[r["sweep"]]:
+                kind = "other"
+            groups.setdefault(kind, []).append(r)
         return groups
     for r in rows:
         kind = r["deck"]
@@ -289,7 +302,7 @@ def comparisons(groups: dict[str, list[dict]], fits: dict, chute_cmp: dict | Non
                         f"{max(_f(r, 'localisation_D_excess') for r in measured):.3f})",
             not loc, "excess D <= 0.1 in every run", ""))
     # --- chute (Figs. 8-10)
-    for r in groups.get("chute", []):
+    for r in sorted(groups.get("chute", []), key=lambda r: (_f(r, "theta"), _f(r, "Bog"))):
         plug, bog = _f(r, "plug_thickness"), _f(r, "Bog")
         if bog == 0:       # the paper's estimate is of the cohesive plug
             continue
@@ -447,11 +460,14 @@ def fig8_fig9(camp, rows: list[dict], out: Path) -> dict:
     f9, a9 = plt.subplots(1, 3, figsize=(12, 4.2), sharey=True)
     numbers = {}
     colors = plt.cm.viridis(np.linspace(0, 0.9, max(len(rows), 1)))
+    several_sweeps = len({r.get("sweep") for r in rows}) > 1
     for color, r in zip(colors, sorted(rows, key=lambda r: (_f(r, "theta"), _f(r, "Bog")))):
         prof = chute_profiles(camp.results / r["run_dir"])
         numbers[r["run_dir"]] = chute_profile_numbers(prof)
         y = _layers(prof, "y")
         label = f"Bo$_g$ = {_f(r, 'Bog'):g}, θ = {_f(r, 'theta'):g}°"
+        if several_sweeps:     # which sweep drew the point (e.g. the relaxed rerun)
+            label += f" ({r['sweep']})"
         a8[0].plot(_layers(prof, "nu"), y, ".-", color=color, label=label)
         a8[1].plot(-_layers(prof, "syy"), y, "-", color=color)
         a8[1].plot(-_layers(prof, "P_h"), y, ":", color=color)
