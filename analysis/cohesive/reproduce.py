@@ -72,8 +72,8 @@ def split_rows(rows: list[dict], roles: dict | None = None) -> dict[str, list[di
         first: dict[tuple[str, str], int] = {}
         for r in rows:
             if r["sweep"] in kind_of and r.get("key") is not None:
-                point = (kind_of[r["sweep"]], r["key"])
-                first[point] = min(first.get(point, rank[r["sweep"]]), rank[r["sweep"]])
+                point, i = (kind_of[r["sweep"]], r["key"]), rank[r["sweep"]]
+                first[point] = min(first.get(point, i), i)
         for r in rows:
             kind = kind_of.get(r["sweep"], "other")
             if kind != "other" and r.get("key") is not None \
